@@ -1,0 +1,16 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>railtwin</name>
+  <version>0.1.0</version>
+  <description>railtwin core library and command line: sensor layout, vehicle-track dynamics, signal processing and bag I/O, free of ROS.</description>
+  <maintainer email="railtwin@example.invalid">railtwin developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

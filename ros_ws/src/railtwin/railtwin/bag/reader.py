@@ -1,0 +1,120 @@
+"""Reading rosbag2 bags (MCAP or sqlite3) with the definitions they embed."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.rosbag2 import ReaderError
+
+from railtwin.blocks import AccelBlock
+from railtwin.errors import BagError
+from railtwin.odometry import OdomSample
+from railtwin.topics import ACCEL_BLOCK_TYPE, ODOMETRY_TYPE
+from railtwin.bag.codec import block_from_msg, odom_from_msg
+from railtwin.bag.typestore import typestore
+
+_READ_ERRORS = (AnyReaderError, ReaderError, OSError, ValueError, KeyError, AssertionError)
+
+
+class BagReader:
+    """Context manager over one rosbag2 bag folder.
+
+    Raises:
+        BagError: The bag is missing, broken, or holds messages that cannot be decoded;
+            the message names the bag.
+    """
+
+    def __init__(self, path: Path | str) -> None:
+        self.path = Path(path)
+        self._reader: AnyReader | None = None
+
+    def __enter__(self) -> BagReader:
+        """Open the bag."""
+        if not self.path.exists():
+            msg = f'{self.path}: no such bag'
+            raise BagError(msg)
+        if self.path.is_dir() and not (self.path / 'metadata.yaml').exists():
+            msg = f'{self.path}: bag folder has no metadata.yaml'
+            raise BagError(msg)
+        reader = AnyReader([self.path], default_typestore=typestore())
+        try:
+            reader.open()
+        except _READ_ERRORS as err:
+            msg = f'{self.path}: cannot open bag: {err}'
+            raise BagError(msg) from err
+        self._reader = reader
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        """Close the bag."""
+        if self._reader is not None:
+            self._reader.close()
+            self._reader = None
+
+    @property
+    def topics(self) -> dict[str, str]:
+        """Message type of every topic in the bag."""
+        return {c.topic: c.msgtype for c in self._require().connections}
+
+    @property
+    def message_counts(self) -> dict[str, int]:
+        """Number of messages on every topic."""
+        counts: dict[str, int] = {}
+        for c in self._require().connections:
+            counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
+        return counts
+
+    @property
+    def custom_data(self) -> dict[str, str]:
+        """The ``custom_data`` key-value pairs stored in the bag's metadata."""
+        data: dict[str, str] = {}
+        for bag in getattr(self._require(), 'readers', []):
+            data.update(getattr(bag, 'metadata', {}).get('custom_data', None) or {})
+        return data
+
+    def messages(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, str, int, Any]]:
+        """(topic, msgtype, receive time ns, message) in time order."""
+        reader = self._require()
+        wanted = None if topics is None else set(topics)
+        if wanted is not None and (missing := wanted - set(self.topics)):
+            msg = f'{self.path}: no topic {", ".join(sorted(missing))} in the bag'
+            raise BagError(msg)
+        conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
+        try:
+            for conn, timestamp, raw in reader.messages(connections=conns):
+                yield conn.topic, conn.msgtype, timestamp, reader.deserialize(raw, conn.msgtype)
+        except _READ_ERRORS as err:
+            msg = f'{self.path}: cannot read messages: {err}'
+            raise BagError(msg) from err
+
+    def blocks(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, AccelBlock]]:
+        """(topic, block) of every ``AccelBlock`` message, in time order."""
+        names = [t for t, ty in self.topics.items() if ty == ACCEL_BLOCK_TYPE] if topics is None else list(topics)
+        for topic, msgtype, _, msg in self.messages(names):
+            if msgtype != ACCEL_BLOCK_TYPE:
+                text = f'{self.path}: topic {topic} is {msgtype}, not {ACCEL_BLOCK_TYPE}'
+                raise BagError(text)
+            yield topic, block_from_msg(msg, topic=f'{self.path}:{topic}')
+
+    def odometry(self, topic: str) -> Iterator[OdomSample]:
+        """Odometry samples of one topic, in time order."""
+        for _, msgtype, _, msg in self.messages([topic]):
+            if msgtype != ODOMETRY_TYPE:
+                text = f'{self.path}: topic {topic} is {msgtype}, not {ODOMETRY_TYPE}'
+                raise BagError(text)
+            yield odom_from_msg(msg)
+
+    def _require(self) -> AnyReader:
+        if self._reader is None:
+            msg = f'{self.path}: bag is not open'
+            raise BagError(msg)
+        return self._reader

@@ -1,0 +1,1 @@
+"""The ``railtwin`` command line."""

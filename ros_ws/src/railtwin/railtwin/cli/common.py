@@ -1,0 +1,59 @@
+"""Helpers shared by the subcommands: output in text or JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+Handler = Callable[[argparse.Namespace], int]
+
+
+def add_json_flag(parser: argparse.ArgumentParser) -> None:
+    """Add the ``--json`` flag every subcommand has."""
+    parser.add_argument('--json', action='store_true', help='print machine-readable JSON on stdout')
+
+
+def _default(obj: object) -> Any:
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    msg = f'cannot write {type(obj).__name__} as JSON'
+    raise TypeError(msg)
+
+
+def print_json(data: object) -> None:
+    """Print ``data`` as indented JSON (NaN becomes null)."""
+    text = json.dumps(_nan_to_none(data), indent=2, default=_default, allow_nan=False)
+    sys.stdout.write(text + '\n')
+
+
+def _nan_to_none(data: object) -> object:
+    if isinstance(data, float) and data != data:
+        return None
+    if isinstance(data, dict):
+        return {k: _nan_to_none(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_nan_to_none(v) for v in data]
+    return data
+
+
+def print_table(headers: list[str], rows: list[list[object]]) -> None:
+    """Print an aligned plain-text table."""
+    cells = [[str(h) for h in headers]] + [[_fmt(c) for c in row] for row in rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(headers))]
+    for n, row in enumerate(cells):
+        sys.stdout.write('  '.join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip() + '\n')
+        if n == 0:
+            sys.stdout.write('  '.join('-' * w for w in widths) + '\n')
+
+
+def _fmt(value: object) -> str:
+    if isinstance(value, float):
+        return f'{value:.4g}'
+    return str(value)

@@ -1,0 +1,55 @@
+"""Entry point of the ``railtwin`` command line.
+
+Every subcommand lives in a module of its own with a ``register(subparsers)`` function.
+A :class:`~railtwin.errors.RailtwinError` becomes one line on stderr and exit code 2;
+no traceback is shown for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from railtwin import __version__
+from railtwin.cli import layout_cmd
+from railtwin.errors import RailtwinError
+
+#: Subcommand modules, in the order ``--help`` lists them.
+COMMANDS = (layout_cmd,)
+
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(
+        prog='railtwin',
+        description='Digital twin for railway and monorail field tests: layout, bags, simulation and analysis.',
+    )
+    parser.add_argument('--version', action='version', version=f'railtwin {__version__}')
+    sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
+    for module in COMMANDS:
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one subcommand; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except RailtwinError as err:
+        sys.stderr.write(f'railtwin {args.command}: error: {err}\n')
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        sys.stderr.write(f'railtwin {args.command}: interrupted\n')
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

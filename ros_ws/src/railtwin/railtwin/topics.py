@@ -1,0 +1,59 @@
+"""Topic names, derived from the sensor layout (one source of truth).
+
+Accelerometer blocks travel on ``/<source>/<location>/accel`` and vehicle odometry on
+``/<source>/odom``, with ``source`` either ``measured`` (a recording) or ``sim`` (the twin).
+"""
+
+from __future__ import annotations
+
+from typing import Literal, get_args
+
+from railtwin.errors import RailtwinError
+from railtwin.layout import Layout
+
+Source = Literal['measured', 'sim']
+SOURCES: tuple[Source, ...] = get_args(Source)
+
+#: ROS message types of the topics (rosbag2 / rosbags spelling).
+ACCEL_BLOCK_TYPE = 'railtwin_msgs/msg/AccelBlock'
+ODOMETRY_TYPE = 'nav_msgs/msg/Odometry'
+SPECTRUM_TYPE = 'railtwin_msgs/msg/Spectrum'
+DETECTION_TYPE = 'railtwin_msgs/msg/Detection'
+COMPARISON_TYPE = 'railtwin_msgs/msg/Comparison'
+
+#: Topics of the analysis outputs.
+SPECTRUM_TOPIC = '/analysis/spectrum'
+DETECTION_TOPIC = '/analysis/detections'
+COMPARISON_TOPIC = '/analysis/comparison'
+DIAGNOSTICS_TOPIC = '/diagnostics'
+CLOCK_TOPIC = '/clock'
+
+
+def _check_source(source: str) -> Source:
+    if source not in SOURCES:
+        msg = f'unknown stream source {source!r} (expected one of {", ".join(SOURCES)})'
+        raise RailtwinError(msg)
+    return source  # type: ignore[return-value]  # checked above
+
+
+def accel_topic(source: str, location: str) -> str:
+    """The block topic of one sensor location, e.g. ``/measured/floor/mid/accel``."""
+    return f'/{_check_source(source)}/{location}/accel'
+
+
+def odom_topic(source: str) -> str:
+    """The odometry topic of a source, e.g. ``/sim/odom``."""
+    return f'/{_check_source(source)}/odom'
+
+
+def accel_topics(layout: Layout, source: str) -> dict[str, str]:
+    """Block topic of every location of the layout, keyed by location, in layout order."""
+    return {loc: accel_topic(source, loc) for loc in layout.locations}
+
+
+def parse_accel_topic(topic: str) -> tuple[Source, str] | None:
+    """Split a block topic into (source, location); None when it is not a block topic."""
+    parts = topic.strip('/').split('/')
+    if len(parts) < 3 or parts[-1] != 'accel' or parts[0] not in SOURCES:  # noqa: PLR2004
+        return None
+    return parts[0], '/'.join(parts[1:-1])  # type: ignore[return-value]  # checked above

@@ -1,0 +1,31 @@
+"""railtwin core: installed by colcon (ament_python) and, editable, into the project venv."""
+
+from pathlib import Path
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'railtwin'
+HERE = Path(__file__).parent
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(include=[PACKAGE, f'{PACKAGE}.*']),
+    package_data={
+        f'{PACKAGE}.data': ['*.csv'],
+        f'{PACKAGE}.data.presets': ['*.toml'],
+        f'{PACKAGE}.interfaces': ['msg/*.msg'],
+    },
+    data_files=[
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+        (f'share/{PACKAGE}', ['package.xml']),
+    ],
+    install_requires=['numpy', 'scipy', 'rosbags', 'mcap'],
+    zip_safe=False,
+    maintainer='railtwin developers',
+    maintainer_email='railtwin@example.invalid',
+    description='railtwin core library and command line (ROS-free).',
+    license='Apache-2.0',
+    python_requires='>=3.11',
+    entry_points={'console_scripts': ['railtwin = railtwin.cli.main:main']},
+)

@@ -1,0 +1,22 @@
+# Environment of the project: source it (bash) after `make setup`.
+#   . scripts/env.sh
+# It puts the project venv first on PATH, points the ament and CMake search paths at the
+# ROS 2 Jazzy wheels inside the venv, sources the colcon install tree when it exists, and
+# keeps DDS discovery on this machine (loopback only).
+_railtwin_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export RAILTWIN_ROOT="$_railtwin_root"
+export VIRTUAL_ENV="$_railtwin_root/.venv"
+case ":$PATH:" in *":$VIRTUAL_ENV/bin:"*) ;; *) export PATH="$VIRTUAL_ENV/bin:$PATH" ;; esac
+export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+export CMAKE_PREFIX_PATH="$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+if [ -f "$_railtwin_root/ros_ws/install/setup.bash" ]; then
+  # colcon's setup scripts read unset variables; allow that while sourcing them.
+  case $- in *u*) _railtwin_u=1; set +u ;; *) _railtwin_u= ;; esac
+  # shellcheck disable=SC1091
+  . "$_railtwin_root/ros_ws/install/setup.bash"
+  [ -n "$_railtwin_u" ] && set -u
+  unset _railtwin_u
+fi
+unset _railtwin_root
