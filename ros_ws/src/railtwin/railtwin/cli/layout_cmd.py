@@ -8,6 +8,8 @@ from railtwin.cli.common import add_json_flag, print_json, print_table
 from railtwin.layout import load_layout
 from railtwin.topics import accel_topic
 
+ORDER = 10
+
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""

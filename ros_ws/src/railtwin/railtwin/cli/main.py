@@ -1,6 +1,8 @@
 """Entry point of the ``railtwin`` command line.
 
-Every subcommand lives in a module of its own with a ``register(subparsers)`` function.
+Every subcommand lives in a module ``railtwin.cli.<name>_cmd`` of its own with a
+``register(subparsers)`` function and an integer ``ORDER`` (its place in ``--help``);
+the modules are found by name, so adding a subcommand touches no shared file.
 A :class:`~railtwin.errors.RailtwinError` becomes one line on stderr and exit code 2;
 no traceback is shown for bad input.
 """
@@ -8,18 +10,25 @@ no traceback is shown for bad input.
 from __future__ import annotations
 
 import argparse
+import importlib
+import pkgutil
 import sys
 from collections.abc import Sequence
+from types import ModuleType
 
+import railtwin.cli
 from railtwin import __version__
-from railtwin.cli import layout_cmd
 from railtwin.errors import RailtwinError
-
-#: Subcommand modules, in the order ``--help`` lists them.
-COMMANDS = (layout_cmd,)
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
+
+
+def command_modules() -> list[ModuleType]:
+    """The subcommand modules, in the order ``--help`` lists them."""
+    names = [m.name for m in pkgutil.iter_modules(railtwin.cli.__path__) if m.name.endswith('_cmd')]
+    modules = [importlib.import_module(f'railtwin.cli.{name}') for name in names]
+    return sorted(modules, key=lambda m: (getattr(m, 'ORDER', 100), m.__name__))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -30,7 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument('--version', action='version', version=f'railtwin {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
-    for module in COMMANDS:
+    for module in command_modules():
         module.register(sub)
     return parser
 
