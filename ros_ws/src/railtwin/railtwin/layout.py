@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -194,11 +195,8 @@ def _parse_row(line: str, header: list[str], *, source: str) -> Channel:
     if axis not in AXES:
         msg = f'{source}: unknown axis {axis!r} (expected one of {", ".join(AXES)})'
         raise LayoutError(msg)
-    if row['direction'] != DIRECTIONS[axis]:  # type: ignore[index]
-        msg = (
-            f'{source}: direction {row["direction"]!r} does not match axis {axis} '
-            f'({DIRECTIONS[axis]})'  # type: ignore[index]
-        )
+    if row['direction'] != DIRECTIONS[axis]:
+        msg = f'{source}: direction {row["direction"]!r} does not match axis {axis} ({DIRECTIONS[axis]})'
         raise LayoutError(msg)
     location = row['location']
     if location.startswith('/') or location.endswith('/') or ' ' in location:
@@ -215,7 +213,7 @@ def _parse_row(line: str, header: list[str], *, source: str) -> Channel:
     return Channel(
         number=number,
         location=location,
-        axis=axis,  # type: ignore[arg-type]  # checked against AXES above
+        axis=axis,
         direction=row['direction'],
         sensitivity_mv_per_g=sensitivity,
         inferred=inferred == 'true',
@@ -237,7 +235,7 @@ def _parse_float(text: str, name: str, source: str) -> float:
     except ValueError:
         msg = f'{source}: {name} {text!r} is not a number'
         raise LayoutError(msg) from None
-    if value != value or value in {float('inf'), float('-inf')}:
+    if not math.isfinite(value):
         msg = f'{source}: {name} {text!r} is not finite'
         raise LayoutError(msg)
     return value

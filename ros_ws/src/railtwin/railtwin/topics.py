@@ -33,7 +33,7 @@ def _check_source(source: str) -> Source:
     if source not in SOURCES:
         msg = f'unknown stream source {source!r} (expected one of {", ".join(SOURCES)})'
         raise RailtwinError(msg)
-    return source  # type: ignore[return-value]  # checked above
+    return source
 
 
 def accel_topic(source: str, location: str) -> str:
@@ -56,4 +56,4 @@ def parse_accel_topic(topic: str) -> tuple[Source, str] | None:
     parts = topic.strip('/').split('/')
     if len(parts) < 3 or parts[-1] != 'accel' or parts[0] not in SOURCES:  # noqa: PLR2004
         return None
-    return parts[0], '/'.join(parts[1:-1])  # type: ignore[return-value]  # checked above
+    return parts[0], '/'.join(parts[1:-1])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -34,7 +35,7 @@ def print_json(data: object) -> None:
 
 
 def _nan_to_none(data: object) -> object:
-    if isinstance(data, float) and data != data:
+    if isinstance(data, float) and math.isnan(data):
         return None
     if isinstance(data, dict):
         return {k: _nan_to_none(v) for k, v in data.items()}

@@ -14,7 +14,9 @@ ORDER = 10
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
     p = sub.add_parser('layout', help='print the sensor layout (channels, locations, topics)')
-    p.add_argument('--layout', metavar='FILE', help='layout CSV file (default: the bundled 39-channel layout)')
+    p.add_argument(
+        '--layout', metavar='FILE', help='layout CSV file (default: the bundled 39-channel layout)'
+    )
     add_json_flag(p)
     p.set_defaults(func=run)
 
@@ -40,7 +42,14 @@ def run(args: argparse.Namespace) -> int:
         )
         return 0
     rows: list[list[object]] = [
-        [c.number, c.location, c.axis, c.direction, f'{c.sensitivity_mv_per_g:+g}', 'inferred' if c.inferred else '']
+        [
+            c.number,
+            c.location,
+            c.axis,
+            c.direction,
+            f'{c.sensitivity_mv_per_g:+g}',
+            'inferred' if c.inferred else '',
+        ]
         for c in layout.channels
     ]
     print_table(['ch', 'location', 'axis', 'direction', 'mV/g', 'note'], rows)

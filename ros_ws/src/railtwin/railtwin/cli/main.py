@@ -35,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(
         prog='railtwin',
-        description='Digital twin for railway and monorail field tests: layout, bags, simulation and analysis.',
+        description='Digital twin for railway and monorail field tests: layout, bags, simulation, analysis.',
     )
     parser.add_argument('--version', action='version', version=f'railtwin {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)

@@ -19,7 +19,9 @@ class Progress(Protocol):
 
 
 @contextmanager
-def progress(total: float | None, *, desc: str, unit: str = 's', enabled: bool | None = None) -> Iterator[Progress]:
+def progress(
+    total: float | None, *, desc: str, unit: str = 's', enabled: bool | None = None
+) -> Iterator[Progress]:
     """A progress bar on stderr; disabled when stderr is not a terminal (CI, pipes, ``--json``)."""
     show = sys.stderr.isatty() if enabled is None else enabled
     with tqdm(total=total, desc=desc, unit=unit, disable=not show, file=sys.stderr, leave=False) as bar:

@@ -1,0 +1,61 @@
+"""Running a node to the end: the Jazzy shutdown pattern, SIGTERM included.
+
+Jazzy's rclpy has no ``with rclpy.init()``; the node is spun inside try/except/finally.
+rclpy installs its own SIGINT handler; SIGTERM is routed to the same orderly shutdown so a
+supervisor or ``kill`` stops the node without a traceback.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+from collections.abc import Callable, Sequence
+from types import FrameType
+
+import rclpy
+from railtwin.errors import RailtwinError
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.utilities import try_shutdown
+
+EXIT_BAD_INPUT = 2
+
+
+def finish(node: Node, code: int = 0) -> None:
+    """End the node's spin from inside a callback, with an exit code for :func:`run_node`."""
+    node.exit_code = code  # type: ignore[attr-defined]  # read back by run_node
+    try_shutdown()
+
+
+def run_node(make: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+    """Initialise rclpy, build the node with ``make``, spin until shutdown; returns the exit code.
+
+    A :class:`RailtwinError` raised while building or spinning (a bad parameter or input file)
+    is logged as one line and gives exit code 2.
+    """
+    rclpy.init(args=None if args is None else list(args))
+
+    def on_term(signum: int, frame: FrameType | None) -> None:
+        del signum, frame
+        try_shutdown()
+
+    signal.signal(signal.SIGTERM, on_term)
+    node: Node | None = None
+    code = 0
+    try:
+        node = make()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RailtwinError as err:
+        name = node.get_name() if node is not None else 'node'
+        sys.stderr.write(f'[{name}] error: {err}\n')
+        code = EXIT_BAD_INPUT
+    finally:
+        if node is not None:
+            close = getattr(node, 'close', None)
+            if callable(close):
+                close()
+            node.destroy_node()
+        try_shutdown()
+    return int(getattr(node, 'exit_code', code)) if code == 0 else code

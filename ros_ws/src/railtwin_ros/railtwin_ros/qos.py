@@ -1,0 +1,58 @@
+"""QoS profiles of railtwin topics, chosen on purpose.
+
+- ``reliable`` (default for block streams): RELIABLE, KEEP_LAST with a deep queue, VOLATILE.
+  Replay comparison needs every block; a deep queue absorbs bursts when a replay runs faster
+  than real time, and reliability makes loss visible only as back-pressure, never as holes.
+- ``sensor_data``: BEST_EFFORT, KEEP_LAST, shallow; the usual profile of live sensor drivers, for
+  monitoring where the newest data matters more than completeness. Loss shows up as gaps in
+  ``first_sample_index``, which the consumers count.
+- ``/clock``: BEST_EFFORT, KEEP_LAST 1 (what rclpy's time source subscribes with).
+- ``/diagnostics``: RELIABLE, KEEP_LAST 10 (what diagnostic aggregators expect).
+- Analysis outputs: RELIABLE, TRANSIENT_LOCAL for detections (late joiners see the active
+  findings), VOLATILE for spectra.
+"""
+
+from __future__ import annotations
+
+from typing import Literal, get_args
+
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+    qos_profile_sensor_data,
+)
+
+StreamQos = Literal['reliable', 'sensor_data']
+STREAM_QOS: tuple[StreamQos, ...] = get_args(StreamQos)
+
+#: Queue depth of reliable block streams (blocks): 2.5 s of blocks of 0.05 s.
+RELIABLE_DEPTH = 50
+
+
+def stream_qos(kind: str, depth: int = RELIABLE_DEPTH) -> QoSProfile:
+    """QoS of accelerometer block and odometry streams."""
+    if kind == 'reliable':
+        return QoSProfile(
+            reliability=ReliabilityPolicy.RELIABLE,
+            history=HistoryPolicy.KEEP_LAST,
+            depth=depth,
+            durability=DurabilityPolicy.VOLATILE,
+        )
+    if kind == 'sensor_data':
+        return qos_profile_sensor_data
+    msg = f'unknown stream QoS {kind!r} (expected one of {", ".join(STREAM_QOS)})'
+    raise ValueError(msg)
+
+
+CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=1)
+DIAGNOSTICS_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10
+)
+LATCHED_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE,
+    history=HistoryPolicy.KEEP_LAST,
+    depth=50,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)

@@ -1,0 +1,28 @@
+from pathlib import Path
+
+from setuptools import find_packages, setup
+
+PACKAGE = 'railtwin_ros'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(include=[PACKAGE, f'{PACKAGE}.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+        (f'share/{PACKAGE}', ['package.xml']),
+        (f'share/{PACKAGE}/config', [str(p) for p in sorted(Path('config').glob('*.yaml'))]),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='railtwin developers',
+    maintainer_email='railtwin@example.invalid',
+    description='ROS 2 adapters of the railtwin core and the bag and topic tools.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'synthetic_source = railtwin_ros.synthetic_source:main',
+            'topic_monitor = railtwin_ros.topic_monitor:main',
+        ],
+    },
+)
