@@ -6,12 +6,12 @@ from typing import Any
 
 import numpy as np
 
+from railtwin.bag.typestore import typestore
 from railtwin.blocks import NS_PER_S, AccelBlock
 from railtwin.errors import BagError
 from railtwin.layout import AXES
 from railtwin.odometry import BASE_FRAME, ODOM_FRAME, OdomSample
 from railtwin.topics import ACCEL_BLOCK_TYPE, ODOMETRY_TYPE
-from railtwin.bag.typestore import typestore
 
 
 def _stamp(ns: int) -> Any:

@@ -2,22 +2,41 @@
 
 from __future__ import annotations
 
+import sqlite3
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, Self
 
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import ReaderError
+from rosbags.typesys.base import TypesysError
+from ruamel.yaml import YAML
+from ruamel.yaml.error import YAMLError
 
+from railtwin.bag.codec import block_from_msg, odom_from_msg
+from railtwin.bag.metadata import METADATA_NAME
+from railtwin.bag.typestore import typestore
 from railtwin.blocks import AccelBlock
 from railtwin.errors import BagError
 from railtwin.odometry import OdomSample
 from railtwin.topics import ACCEL_BLOCK_TYPE, ODOMETRY_TYPE
-from railtwin.bag.codec import block_from_msg, odom_from_msg
-from railtwin.bag.typestore import typestore
 
-_READ_ERRORS = (AnyReaderError, ReaderError, OSError, ValueError, KeyError, AssertionError)
+_READ_ERRORS = (
+    AnyReaderError,
+    ReaderError,
+    OSError,
+    ValueError,
+    KeyError,
+    AssertionError,
+    TypesysError,
+    sqlite3.Error,
+)
+
+
+def _one_line(err: BaseException) -> str:
+    text = ' '.join(str(err).split())
+    return text or type(err).__name__
 
 
 class BagReader:
@@ -32,19 +51,27 @@ class BagReader:
         self.path = Path(path)
         self._reader: AnyReader | None = None
 
-    def __enter__(self) -> BagReader:
+    def __enter__(self) -> Self:
         """Open the bag."""
         if not self.path.exists():
             msg = f'{self.path}: no such bag'
             raise BagError(msg)
-        if self.path.is_dir() and not (self.path / 'metadata.yaml').exists():
-            msg = f'{self.path}: bag folder has no metadata.yaml'
+        if not self.path.is_dir():
+            msg = f'{self.path}: not a bag folder (a rosbag2 bag is a folder with metadata.yaml)'
+            raise BagError(msg)
+        if not (self.path / METADATA_NAME).exists():
+            hint = (
+                ' (an interrupted recording? try: railtwin bag recover)'
+                if any(self.path.glob('*.mcap'))
+                else ''
+            )
+            msg = f'{self.path}: bag folder has no {METADATA_NAME}{hint}'
             raise BagError(msg)
         reader = AnyReader([self.path], default_typestore=typestore())
         try:
             reader.open()
         except _READ_ERRORS as err:
-            msg = f'{self.path}: cannot open bag: {err}'
+            msg = f'{self.path}: cannot open bag: {_one_line(err)}'
             raise BagError(msg) from err
         self._reader = reader
         return self
@@ -75,14 +102,33 @@ class BagReader:
 
     @property
     def custom_data(self) -> dict[str, str]:
-        """The ``custom_data`` key-value pairs stored in the bag's metadata."""
-        data: dict[str, str] = {}
-        for bag in getattr(self._require(), 'readers', []):
-            data.update(getattr(bag, 'metadata', {}).get('custom_data', None) or {})
-        return data
+        """The ``custom_data`` key-value pairs stored in the bag's ``metadata.yaml``."""
+        self._require()
+        meta = self.path / METADATA_NAME
+        if not meta.is_file():
+            return {}
+        try:
+            info = YAML(typ='safe').load(meta.read_text(encoding='utf-8')) or {}
+        except (OSError, UnicodeDecodeError, YAMLError) as err:
+            msg = f'{meta}: cannot read bag metadata: {err}'
+            raise BagError(msg) from err
+        custom = (
+            info.get('rosbag2_bagfile_information', {}).get('custom_data') if isinstance(info, dict) else None
+        )
+        return {str(k): str(v) for k, v in custom.items()} if isinstance(custom, dict) else {}
 
-    def messages(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, str, int, Any]]:
-        """(topic, msgtype, receive time ns, message) in time order."""
+    @property
+    def start_ns(self) -> int:
+        """Receive time of the first message (ns)."""
+        return int(self._require().start_time)
+
+    @property
+    def end_ns(self) -> int:
+        """Receive time of the last message (ns)."""
+        return int(self._require().end_time)
+
+    def raw_messages(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, str, int, bytes]]:
+        """(topic, msgtype, receive time ns, CDR bytes) in time order, streamed from the file."""
         reader = self._require()
         wanted = None if topics is None else set(topics)
         if wanted is not None and (missing := wanted - set(self.topics)):
@@ -91,14 +137,27 @@ class BagReader:
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
         try:
             for conn, timestamp, raw in reader.messages(connections=conns):
-                yield conn.topic, conn.msgtype, timestamp, reader.deserialize(raw, conn.msgtype)
+                yield conn.topic, conn.msgtype, timestamp, raw
         except _READ_ERRORS as err:
             msg = f'{self.path}: cannot read messages: {err}'
             raise BagError(msg) from err
 
+    def messages(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, str, int, Any]]:
+        """(topic, msgtype, receive time ns, message) in time order."""
+        reader = self._require()
+        for topic, msgtype, timestamp, raw in self.raw_messages(topics):
+            try:
+                msg = reader.deserialize(raw, msgtype)
+            except _READ_ERRORS as err:
+                text = f'{self.path}: cannot decode a {msgtype} message on {topic}: {err}'
+                raise BagError(text) from err
+            yield topic, msgtype, timestamp, msg
+
     def blocks(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, AccelBlock]]:
         """(topic, block) of every ``AccelBlock`` message, in time order."""
-        names = [t for t, ty in self.topics.items() if ty == ACCEL_BLOCK_TYPE] if topics is None else list(topics)
+        names = (
+            [t for t, ty in self.topics.items() if ty == ACCEL_BLOCK_TYPE] if topics is None else list(topics)
+        )
         for topic, msgtype, _, msg in self.messages(names):
             if msgtype != ACCEL_BLOCK_TYPE:
                 text = f'{self.path}: topic {topic} is {msgtype}, not {ACCEL_BLOCK_TYPE}'

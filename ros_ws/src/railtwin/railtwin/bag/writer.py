@@ -10,17 +10,17 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 from types import TracebackType
-from typing import Literal
+from typing import Literal, Self
 
-from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.interfaces import Connection
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer, WriterError
 
+from railtwin.bag.codec import block_to_msg, odom_to_msg, serialize
+from railtwin.bag.typestore import typestore
 from railtwin.blocks import AccelBlock
 from railtwin.errors import BagError
 from railtwin.odometry import OdomSample
 from railtwin.topics import ACCEL_BLOCK_TYPE, ODOMETRY_TYPE
-from railtwin.bag.codec import block_to_msg, odom_to_msg, serialize
-from railtwin.bag.typestore import typestore
 
 Storage = Literal['mcap', 'sqlite3']
 _PLUGINS: dict[Storage, StoragePlugin] = {
@@ -56,13 +56,13 @@ class BagWriter:
         self._connections: dict[str, Connection] = {}
         self.counts: dict[str, int] = {}
 
-    def __enter__(self) -> BagWriter:
+    def __enter__(self) -> Self:
         """Open the temporary bag."""
         if self._tmp.exists():
             shutil.rmtree(self._tmp)
         writer = Writer(self._tmp, version=9, storage_plugin=_PLUGINS[self.storage])
         if self.storage == 'mcap':
-            writer.set_compression(Writer.CompressionMode.STORAGE, Writer.CompressionFormat.ZSTD)
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         try:
             writer.open()
         except (OSError, WriterError) as err:
@@ -121,7 +121,9 @@ class BagWriter:
 
     def write_block(self, topic: str, block: AccelBlock) -> None:
         """Write a block, stamped with the time of its first sample."""
-        self.write_raw(topic, ACCEL_BLOCK_TYPE, block.stamp_ns, serialize(block_to_msg(block), ACCEL_BLOCK_TYPE))
+        self.write_raw(
+            topic, ACCEL_BLOCK_TYPE, block.stamp_ns, serialize(block_to_msg(block), ACCEL_BLOCK_TYPE)
+        )
 
     def write_odom(self, topic: str, odom: OdomSample) -> None:
         """Write one odometry sample."""

@@ -1,0 +1,110 @@
+"""Reading the header of a CDR ``railtwin_msgs/AccelBlock`` without deserializing the samples.
+
+The recorder checks every block's ``first_sample_index`` at up to thousands of blocks per
+second; a full deserialization would copy the samples for nothing. CDR (XCDR1, as ROS 2
+writes it) is a 4-byte encapsulation header followed by the fields in order, each aligned
+to its own size relative to the end of that header; the fields up to ``samples`` are
+small, so walking them is cheap.
+"""
+
+from __future__ import annotations
+
+import struct
+from typing import Any, NamedTuple
+
+from railtwin.blocks import NS_PER_S
+from railtwin.errors import BagError
+
+_ENCAPSULATION = 4
+_LITTLE = 0x01
+
+
+class BlockHeader(NamedTuple):
+    """The fields of an ``AccelBlock`` message except the samples.
+
+    Attributes:
+        stamp_ns: Time of the first sample (ns).
+        location: ``header.frame_id``.
+        sample_rate: Sampling rate (Hz).
+        first_sample_index: Index of the first sample since the stream started.
+        n_channels: Number of columns.
+        n_samples: Number of samples (rows).
+    """
+
+    stamp_ns: int
+    location: str
+    sample_rate: float
+    first_sample_index: int
+    n_channels: int
+    n_samples: int
+
+
+class _Cursor:
+    """Aligned reads from a CDR body."""
+
+    def __init__(self, data: bytes | memoryview) -> None:
+        if len(data) < _ENCAPSULATION:
+            msg = f'CDR message of {len(data)} bytes has no encapsulation header'
+            raise BagError(msg)
+        self.data = memoryview(data)
+        self.endian = '<' if self.data[1] == _LITTLE else '>'
+        self.pos = 0
+
+    def take(self, fmt: str, size: int) -> tuple[Any, ...]:
+        self.pos += -self.pos % size
+        start = _ENCAPSULATION + self.pos
+        end = start + struct.calcsize(fmt)
+        if end > len(self.data):
+            msg = f'CDR message of {len(self.data)} bytes ends inside the block header'
+            raise BagError(msg)
+        self.pos = end - _ENCAPSULATION
+        return struct.unpack_from(self.endian + fmt, self.data, start)
+
+    def uint32(self) -> int:
+        return int(self.take('I', 4)[0])
+
+    def string(self) -> str:
+        size = self.uint32()
+        start = _ENCAPSULATION + self.pos
+        if start + size > len(self.data):
+            msg = f'CDR message of {len(self.data)} bytes ends inside a string'
+            raise BagError(msg)
+        self.pos += size
+        return bytes(self.data[start : start + max(size - 1, 0)]).decode('utf-8', errors='replace')
+
+    def skip_array(self, item_size: int) -> int:
+        count = self.uint32()
+        self.pos += -self.pos % item_size + count * item_size
+        return count
+
+
+def peek_block(data: bytes | memoryview) -> BlockHeader:
+    """The header fields of a CDR-serialized ``AccelBlock``.
+
+    Raises:
+        BagError: The bytes are too short or inconsistent for an ``AccelBlock``.
+    """
+    cur = _Cursor(data)
+    sec, nanosec = cur.take('iI', 4)
+    location = cur.string()
+    (rate,) = cur.take('d', 8)
+    (first,) = cur.take('Q', 8)
+    n_channels = cur.skip_array(2)
+    for _ in range(cur.uint32()):
+        cur.string()
+    cur.skip_array(2)
+    n_flat = cur.uint32()
+    if n_channels == 0 or n_flat % n_channels:
+        msg = f'block of {location!r}: {n_flat} samples do not fill {n_channels} columns'
+        raise BagError(msg)
+    if _ENCAPSULATION + cur.pos + 4 * n_flat > len(cur.data):
+        msg = f'block of {location!r}: CDR message of {len(cur.data)} bytes is shorter than its samples'
+        raise BagError(msg)
+    return BlockHeader(
+        stamp_ns=int(sec) * NS_PER_S + int(nanosec),
+        location=location,
+        sample_rate=float(rate),
+        first_sample_index=int(first),
+        n_channels=n_channels,
+        n_samples=n_flat // n_channels,
+    )

@@ -1,0 +1,257 @@
+"""The recorder core: what the record node feeds with every message it receives.
+
+The node only hands over ``(topic, msgtype, receive time, CDR bytes)``; this class writes
+them to an MCAP bag (chunked, zstd, CRCs; see :mod:`railtwin.bag.mcap_writer`), flushes a
+chunk at least every ``flush_interval`` seconds or ``chunk_size`` bytes so a killed
+process loses at most the chunk in progress, and checks every ``AccelBlock`` stream for
+lost, repeated and out-of-order blocks through ``first_sample_index`` (header only, the
+samples are not deserialized).
+
+The bag is written straight into its folder (a recording must survive a crash where it
+is); ``metadata.yaml`` appears only when :meth:`Recorder.close` ran, so a folder without
+it is an interrupted recording: ``railtwin bag recover`` turns it into a valid bag.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import TracebackType
+from typing import Self
+
+from railtwin.bag.mcap_writer import CHUNK_SIZE, FLUSH_INTERVAL_S, McapBagWriter
+from railtwin.bag.peek import peek_block
+from railtwin.blocks import NS_PER_S
+from railtwin.errors import BagError
+from railtwin.topics import ACCEL_BLOCK_TYPE
+
+#: Gaps remembered per stream so that a late block can fill its gap (bounded memory).
+MAX_OPEN_GAPS = 1024
+
+#: custom_data key of the recorder summary.
+SUMMARY_KEY = 'railtwin.recorder_summary'
+
+
+@dataclass
+class StreamCheck:
+    """Continuity of one ``AccelBlock`` stream, from ``first_sample_index``.
+
+    A block that starts after the expected index opens a gap (lost samples); a block that
+    falls inside a remembered gap fills it (out of order, not lost); a block that starts
+    before the expected index otherwise is a repetition; index 0 after data is a restart.
+    """
+
+    expected: int | None = None
+    block_size: int = 0
+    blocks: int = 0
+    samples: int = 0
+    repeated_blocks: int = 0
+    out_of_order_blocks: int = 0
+    restarts: int = 0
+    malformed: int = 0
+    gaps: list[list[int]] = field(default_factory=list)
+    forgotten_lost_samples: int = 0
+    forgotten_lost_blocks: int = 0
+
+    def add(self, first: int, n: int) -> None:
+        """Account for a block of ``n`` samples starting at sample ``first``."""
+        self.blocks += 1
+        self.samples += n
+        self.block_size = n or self.block_size
+        end = first + n
+        if self.expected is None or first == self.expected:
+            self.expected = end
+        elif first > self.expected:
+            self._open_gap(self.expected, first)
+            self.expected = end
+        elif first == 0:
+            self.restarts += 1
+            self.expected = end
+        elif self._fill_gap(first, end):
+            self.out_of_order_blocks += 1
+        else:
+            self.repeated_blocks += 1
+
+    def _open_gap(self, start: int, end: int) -> None:
+        self.gaps.append([start, end])
+        if len(self.gaps) > MAX_OPEN_GAPS:
+            old = self.gaps.pop(0)
+            self.forgotten_lost_samples += old[1] - old[0]
+            self.forgotten_lost_blocks += self._blocks_in(old[1] - old[0])
+
+    def _fill_gap(self, start: int, end: int) -> bool:
+        for k, (g0, g1) in enumerate(self.gaps):
+            if start >= g0 and end <= g1:
+                pieces = [[g0, start], [end, g1]]
+                self.gaps[k : k + 1] = [p for p in pieces if p[1] > p[0]]
+                return True
+        return False
+
+    def _blocks_in(self, samples: int) -> int:
+        return math.ceil(samples / self.block_size) if self.block_size else 0
+
+    @property
+    def lost_samples(self) -> int:
+        """Samples of the stream that never arrived."""
+        return self.forgotten_lost_samples + sum(g1 - g0 for g0, g1 in self.gaps)
+
+    @property
+    def lost_blocks(self) -> int:
+        """Blocks that never arrived (gap length over the block size, rounded up)."""
+        return self.forgotten_lost_blocks + sum(self._blocks_in(g1 - g0) for g0, g1 in self.gaps)
+
+    def to_dict(self) -> dict[str, int]:
+        """The counters as plain data."""
+        return {
+            'blocks': self.blocks,
+            'samples': self.samples,
+            'lost_samples': self.lost_samples,
+            'lost_blocks': self.lost_blocks,
+            'repeated_blocks': self.repeated_blocks,
+            'out_of_order_blocks': self.out_of_order_blocks,
+            'restarts': self.restarts,
+            'malformed_blocks': self.malformed,
+        }
+
+
+@dataclass
+class TopicStats:
+    """Messages of one topic."""
+
+    msgtype: str
+    messages: int = 0
+    bytes: int = 0
+    first_ns: int = 0
+    last_ns: int = 0
+    check: StreamCheck | None = None
+
+
+class Recorder:
+    """Writes the messages a record node receives and checks the block streams.
+
+    Args:
+        folder: Bag folder to create; must not exist.
+        chunk_size: Close a chunk at this many uncompressed bytes.
+        flush_interval: Close the chunk and flush the file at least this often (s).
+        clock: Monotonic time source (s) for the flush interval; injectable for tests.
+        metadata: Key-value pairs for the bag's ``custom_data``.
+    """
+
+    def __init__(
+        self,
+        folder: Path | str,
+        *,
+        chunk_size: int = CHUNK_SIZE,
+        flush_interval: float = FLUSH_INTERVAL_S,
+        clock: Callable[[], float] = time.monotonic,
+        metadata: dict[str, str] | None = None,
+    ) -> None:
+        self.folder = Path(folder)
+        if self.folder.exists():
+            msg = f'{self.folder}: exists already, not overwriting'
+            raise BagError(msg)
+        self._writer = McapBagWriter(
+            self.folder, chunk_size=chunk_size, flush_interval=flush_interval, clock=clock
+        )
+        self._writer.open()
+        for key, value in (metadata or {}).items():
+            self._writer.set_metadata(key, value)
+        self._stats: dict[str, TopicStats] = {}
+        self._closed = False
+        self._wall_start = time.time()
+
+    def __enter__(self) -> Self:
+        """The recorder (already open)."""
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        """Close cleanly."""
+        self.close()
+
+    def write(
+        self,
+        topic: str,
+        msgtype: str,
+        receive_ns: int,
+        data: bytes | memoryview,
+        *,
+        stamp_ns: int | None = None,
+    ) -> None:
+        """Record one message.
+
+        Args:
+            topic: Topic name.
+            msgtype: Message type (``pkg/msg/Name``).
+            receive_ns: Receive time (ns): the bag's log time.
+            data: CDR bytes as received.
+            stamp_ns: Publish time (ns) if known; ``receive_ns`` otherwise.
+        """
+        if self._closed:
+            msg = f'{self.folder}: recorder is closed'
+            raise BagError(msg)
+        self._writer.write(topic, msgtype, receive_ns, data, publish_time_ns=stamp_ns)
+        stats = self._stats.get(topic)
+        if stats is None:
+            check = StreamCheck() if msgtype == ACCEL_BLOCK_TYPE else None
+            stats = self._stats[topic] = TopicStats(msgtype, first_ns=receive_ns, check=check)
+        stats.messages += 1
+        stats.bytes += len(data)
+        stats.last_ns = receive_ns
+        if stats.check is not None:
+            try:
+                head = peek_block(data)
+            except BagError:
+                stats.check.malformed += 1
+            else:
+                stats.check.add(head.first_sample_index, head.n_samples)
+
+    def flush(self) -> None:
+        """Close the chunk in progress now."""
+        self._writer.flush()
+
+    def summary(self) -> dict[str, object]:
+        """Messages, bytes and block continuity per topic, as plain data."""
+        topics: dict[str, object] = {}
+        for name, s in self._stats.items():
+            entry: dict[str, object] = {
+                'msgtype': s.msgtype,
+                'messages': s.messages,
+                'bytes': s.bytes,
+                'first_ns': s.first_ns,
+                'last_ns': s.last_ns,
+            }
+            if s.check is not None:
+                entry.update(s.check.to_dict())
+            topics[name] = entry
+        start = self._writer.start_ns
+        end = self._writer.end_ns
+        return {
+            'path': str(self.folder),
+            'closed': self._closed,
+            'messages': sum(s.messages for s in self._stats.values()),
+            'bytes': sum(s.bytes for s in self._stats.values()),
+            'start_ns': start,
+            'end_ns': end,
+            'duration_s': (end - start) / NS_PER_S if start is not None and end is not None else 0.0,
+            'flushes': self._writer.flushes,
+            'lost_samples': sum(s.check.lost_samples for s in self._stats.values() if s.check),
+            'lost_blocks': sum(s.check.lost_blocks for s in self._stats.values() if s.check),
+            'topics': topics,
+        }
+
+    def close(self) -> dict[str, object]:
+        """Finish the bag (summary stored in ``custom_data``); returns the summary."""
+        if not self._closed:
+            self._closed = True
+            self._writer.set_metadata(SUMMARY_KEY, json.dumps(self.summary(), sort_keys=True))
+            self._writer.close()
+        return self.summary()

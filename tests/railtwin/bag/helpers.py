@@ -1,0 +1,28 @@
+"""Synthetic blocks for the bag tests (labelled synthetic: random noise, not measurements)."""
+
+from __future__ import annotations
+
+import numpy as np
+from railtwin.bag.codec import block_to_msg, serialize
+from railtwin.blocks import AccelBlock
+from railtwin.topics import ACCEL_BLOCK_TYPE
+
+T0 = 1_700_000_000_000_000_000
+RATE = 2000.0
+
+
+def block(first: int, n: int = 200, *, location: str = 'floor/mid', seed: int = 0) -> AccelBlock:
+    rng = np.random.default_rng(seed + first)
+    return AccelBlock(
+        stamp_ns=T0 + round(first * 1e9 / RATE),
+        location=location,
+        sample_rate=RATE,
+        first_sample_index=first,
+        channels=(31, 32, 33),
+        axes=('x', 'y', 'z'),
+        samples=rng.standard_normal((n, 3)).astype(np.float32),  # synthetic noise
+    )
+
+
+def cdr(b: AccelBlock) -> bytes:
+    return serialize(block_to_msg(b), ACCEL_BLOCK_TYPE)
