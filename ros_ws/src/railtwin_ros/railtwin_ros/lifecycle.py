@@ -10,6 +10,7 @@ from __future__ import annotations
 import signal
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from types import FrameType
 
 import rclpy
@@ -48,7 +49,7 @@ def run_node(make: Callable[[], Node], args: Sequence[str] | None = None) -> int
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RailtwinError as err:
-        name = node.get_name() if node is not None else 'node'
+        name = node.get_name() if node is not None else Path(sys.argv[0]).name
         sys.stderr.write(f'[{name}] error: {err}\n')
         code = EXIT_BAD_INPUT
     finally:

@@ -13,7 +13,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from railtwin.errors import RailtwinError
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 
 
@@ -85,13 +87,18 @@ def declare(node: Node, specs: Sequence[ParamSpec]) -> dict[str, Any]:
     """Declare every parameter with its descriptor; returns the start-up values by name.
 
     Raises:
-        ValueError: A start-up value (from a YAML file or the command line) is out of bounds.
+        RailtwinError: A start-up value (from a YAML file or the command line) is refused.
     """
     values: dict[str, Any] = {}
     for spec in specs:
-        value = node.declare_parameter(spec.name, spec.default, spec.descriptor()).value
+        try:
+            value = node.declare_parameter(spec.name, spec.default, spec.descriptor()).value
+        except ParameterException as err:
+            msg = f'parameter {spec.name}: {err}'
+            raise RailtwinError(msg) from None
         reason = spec.check(value)
         if reason is not None:
-            raise ValueError(reason)
+            msg = f'parameter {reason}'
+            raise RailtwinError(msg)
         values[spec.name] = value
     return values
