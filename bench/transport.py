@@ -76,7 +76,8 @@ def run_transport_benchmark() -> dict[str, Any]:
     base = results['block_1']['max_zero_loss_rate_x_realtime']
     blocked = results['block_100']['max_zero_loss_rate_x_realtime']
     return {
-        'what': '13 locations x 3 channels at 2 kHz, SYNTHETIC source -> monitor in another process, reliable QoS',
+        'what': '13 locations x 3 channels at 2 kHz, SYNTHETIC source -> monitor in another process, '
+        'reliable QoS',
         'target_x_realtime': 20.0,
         'baseline': 'one sample per message (block size 1)',
         **results,
