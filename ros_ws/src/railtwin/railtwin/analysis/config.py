@@ -1,0 +1,257 @@
+"""Options of the analysis engine, validated where they are made.
+
+Symbols used throughout the analysis: fs the sampling rate (Hz), N the window length
+(samples), hop the update interval (samples), delta_f = fs / N the line spacing of the
+amplitude spectrum (Hz), v the speed (m/s), lambda = v / f the excitation wavelength (m).
+
+Every default below is a stated assumption of this module, not a fit to any seed result:
+the bands follow the physics of the excitations (car-body and wheel-order lines below
+20 Hz, the P2 band 20-100 Hz of Jenkins et al. 1974), the window lengths follow the
+frequency resolution needed for a 1 % frequency error, the thresholds follow the noise
+statistics of an amplitude spectrum (see ``spectra.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, get_args
+
+from railtwin.errors import RailtwinError
+
+WindowType = Literal['hann', 'hamming', 'blackman', 'blackmanharris', 'flattop', 'boxcar']
+WINDOW_TYPES: tuple[WindowType, ...] = get_args(WindowType)
+
+#: The seed track spacings (m): box-beam ribs (seed 000), PC beams joined by finger plates
+#: (seed 002), sleepers (a usual ballasted-track spacing, assumption), welded rail joints
+#: (seed 001).
+DEFAULT_TRACK_SPACINGS: dict[str, float] = {
+    'ribs': 1.6,
+    'beams': 22.0,
+    'sleepers': 0.65,
+    'rail_joints': 100.0,
+}
+
+
+class AnalysisConfigError(RailtwinError):
+    """An analysis option is out of range."""
+
+
+@dataclass(frozen=True)
+class BandConfig:
+    """One analysis band: its own window, Welch segments and update rate.
+
+    Attributes:
+        name: Name of the band, e.g. ``low``.
+        f_low: Lower edge of the band searched for peaks (Hz); DC is always excluded.
+        f_high: Upper edge of the band (Hz).
+        window_s: Length of the analysed window (s).
+        segment_s: Welch segment length (s), at most ``window_s``.
+        overlap: Welch segment overlap (fraction, 0 <= overlap < 1).
+        update_s: A new spectrum every ``update_s`` seconds of data (s).
+        min_evidence_windows: Windows of this band a finding needs before it can be raised.
+    """
+
+    name: str
+    f_low: float
+    f_high: float
+    window_s: float
+    segment_s: float
+    overlap: float = 0.5
+    update_s: float = 1.0
+    min_evidence_windows: int = 3
+
+    def check(self, sample_rate: float) -> None:
+        """Raise AnalysisConfigError when the band does not fit the sampling rate (Hz)."""
+        where = f'analysis band {self.name!r}'
+        if not 0 < self.f_low < self.f_high:
+            msg = f'{where}: need 0 < f_low < f_high, got {self.f_low=} {self.f_high=}'
+            raise AnalysisConfigError(msg)
+        if self.f_high >= sample_rate / 2:
+            msg = f'{where}: f_high {self.f_high} Hz is not below the Nyquist frequency {sample_rate / 2} Hz'
+            raise AnalysisConfigError(msg)
+        if not 0 < self.segment_s <= self.window_s:
+            msg = f'{where}: need 0 < segment_s <= window_s, got {self.segment_s=} {self.window_s=}'
+            raise AnalysisConfigError(msg)
+        if self.f_low < 2.0 / self.window_s:
+            msg = f'{where}: f_low {self.f_low} Hz is below two lines of a {self.window_s} s window'
+            raise AnalysisConfigError(msg)
+        if not 0 <= self.overlap < 1:
+            msg = f'{where}: overlap {self.overlap} must be in [0, 1)'
+            raise AnalysisConfigError(msg)
+        if not 0 < self.update_s <= self.window_s:
+            msg = f'{where}: need 0 < update_s <= window_s, got {self.update_s=}'
+            raise AnalysisConfigError(msg)
+        if self.min_evidence_windows < 1:
+            msg = f'{where}: min_evidence_windows {self.min_evidence_windows} must be >= 1'
+            raise AnalysisConfigError(msg)
+
+    def samples(self, seconds: float, sample_rate: float) -> int:
+        """A duration (s) in whole samples at ``sample_rate`` (Hz)."""
+        return max(1, round(seconds * sample_rate))
+
+
+#: Car-body, bogie and wheel-order lines: 4 s windows give delta_f = 0.25 Hz; the
+#: log-parabola interpolation of a Hann peak is then good to about 0.01 delta_f, i.e.
+#: 0.15 % at 1.7 Hz (the 10 km/h line of seed 000).
+LOW_BAND = BandConfig('low', 0.5, 20.0, window_s=4.0, segment_s=2.0, overlap=0.5, update_s=1.0)
+#: The P2 band (20-100 Hz): short windows so that a 40 Hz line is seen within 1 s.
+HIGH_BAND = BandConfig(
+    'high', 20.0, 100.0, window_s=1.0, segment_s=0.5, overlap=0.5, update_s=0.25, min_evidence_windows=3
+)
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Thresholds of the signature detectors.
+
+    Attributes:
+        peak_snr: A spectral peak counts as evidence when its amplitude exceeds this many
+            times the median amplitude of the band (1). For Gaussian noise the amplitude of a
+            line is Rayleigh distributed; 6 times the median is exceeded with probability
+            exp(-(6 * 1.177)^2 / 2) = 1.6e-11 per line.
+        peaks_per_window: Strongest peaks per channel and window kept as evidence.
+        min_speed: Slower windows are not used for speed-related evidence (m/s).
+        line_tolerance: Relative half-width of a line in wavelength or frequency (1).
+        min_speed_ratio: v_max / v_min a line needs before it counts as seen at several
+            speeds (1).
+        wavelength_systematic: Relative systematic uncertainty of a measured wavelength (1):
+            odometry speed calibration and the rolling radius (assumption: 1 %).
+        max_z: Largest normalised distance |lambda - lambda_c| / sigma of a consistent
+            candidate (1).
+        undecided_ratio: The root cause is undecided when the second candidate's likelihood
+            is at least this fraction of the first's (1).
+        max_wheel_order: Highest wheel polygon order considered (1).
+        max_track_harmonic: Highest harmonic k of a track spacing (lambda = spacing / k) (1).
+        fixed_band: Band of the speed-independent P2 detector (Hz).
+        resonance_near: Relative distance |f / f_mode - 1| counted as at the mode (1).
+        resonance_far: Relative distance counted as away from the mode (1).
+        resonance_gain: Amplitude gain near the mode over away from it that counts as
+            amplification (1).
+        activate: Confidence at which a finding becomes active (0..1).
+        clear: Confidence below which an active finding is cleared (0..1).
+        clear_after: Consecutive evaluations below ``clear`` before clearing (1).
+        stale_s: A line without new evidence for this long no longer supports a finding (s).
+        history_records: Evidence records kept per source and band (bounded memory).
+        single_speed_factor: Confidence factor of a line not yet seen at several speeds (1).
+    """
+
+    peak_snr: float = 6.0
+    peaks_per_window: int = 3
+    min_speed: float = 1.0
+    line_tolerance: float = 0.02
+    min_speed_ratio: float = 1.15
+    wavelength_systematic: float = 0.01
+    max_z: float = 3.0
+    undecided_ratio: float = 0.1
+    max_wheel_order: int = 24
+    max_track_harmonic: int = 3
+    fixed_band: tuple[float, float] = (20.0, 100.0)
+    resonance_near: float = 0.1
+    resonance_far: float = 0.25
+    resonance_gain: float = 2.0
+    activate: float = 0.5
+    clear: float = 0.25
+    clear_after: int = 3
+    stale_s: float = 10.0
+    history_records: int = 16384
+    single_speed_factor: float = 0.7
+
+    def check(self) -> None:
+        """Raise AnalysisConfigError on an impossible threshold."""
+        checks = {
+            'peak_snr': self.peak_snr > 1,
+            'peaks_per_window': self.peaks_per_window >= 1,
+            'line_tolerance': 0 < self.line_tolerance < 0.2,  # noqa: PLR2004
+            'min_speed_ratio': self.min_speed_ratio > 1,
+            'wavelength_systematic': 0 <= self.wavelength_systematic < 0.5,  # noqa: PLR2004
+            'max_z': self.max_z > 0,
+            'undecided_ratio': 0 < self.undecided_ratio < 1,
+            'max_wheel_order': self.max_wheel_order >= 1,
+            'max_track_harmonic': self.max_track_harmonic >= 1,
+            'fixed_band': 0 < self.fixed_band[0] < self.fixed_band[1],
+            'resonance_near/far': 0 < self.resonance_near < self.resonance_far < 1,
+            'resonance_gain': self.resonance_gain > 1,
+            'activate/clear': 0 < self.clear < self.activate <= 1,
+            'clear_after': self.clear_after >= 1,
+            'stale_s': self.stale_s > 0,
+            'history_records': self.history_records >= 64,  # noqa: PLR2004
+            'single_speed_factor': 0 < self.single_speed_factor <= 1,
+        }
+        bad = [name for name, ok in checks.items() if not ok]
+        if bad:
+            msg = f'detector option(s) out of range: {", ".join(bad)}'
+            raise AnalysisConfigError(msg)
+
+
+@dataclass(frozen=True)
+class AnalysisConfig:
+    """All options of the analysis engine.
+
+    Attributes:
+        bands: Analysis bands (each its own window and rate).
+        window: Window function of the spectra (scipy.signal.get_window name).
+        detector: Detector thresholds.
+        clip_level: Samples with |a| >= clip_level are clipped (m/s^2); None: only the
+            flat-top test below.
+        clip_run: A run of this many identical samples at the block's extreme value counts
+            as clipped (1): an ADC at full scale repeats its limit, a real signal does not.
+        clip_min_level: The flat-top test ignores values below this magnitude (m/s^2), so
+            that quiet, quantised data is not mistaken for clipping.
+        stale_timeout_s: A location without data for this long is STALE (s).
+        speed_map_max: Upper speed of the speed-frequency map (m/s).
+        speed_map_step: Speed bin of the speed-frequency map (m/s).
+        freq_map_step: Frequency bin of the speed-frequency map (Hz).
+        compare_speed_band: Width of a comparison speed band (m/s); 5 km/h by default.
+        viewer_lines: Lines of a decimated spectrum for viewers (1).
+        detect_sources: Sources the detectors run on.
+    """
+
+    bands: tuple[BandConfig, ...] = (LOW_BAND, HIGH_BAND)
+    window: WindowType = 'hann'
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    clip_level: float | None = None
+    clip_run: int = 8
+    clip_min_level: float = 1.0
+    stale_timeout_s: float = 2.0
+    speed_map_max: float = 40.0
+    speed_map_step: float = 0.5
+    freq_map_step: float = 0.25
+    compare_speed_band: float = 5.0 / 3.6
+    viewer_lines: int = 256
+    detect_sources: tuple[str, ...] = ('measured', 'sim')
+
+    def check(self, sample_rate: float) -> None:
+        """Validate every option for a stream sampled at ``sample_rate`` (Hz)."""
+        if not self.bands:
+            msg = 'analysis config has no band'
+            raise AnalysisConfigError(msg)
+        names = [b.name for b in self.bands]
+        if len(set(names)) != len(names):
+            msg = f'analysis band names repeat: {names}'
+            raise AnalysisConfigError(msg)
+        for band in self.bands:
+            band.check(sample_rate)
+        if self.window not in WINDOW_TYPES:
+            msg = f'unknown window {self.window!r} (expected one of {", ".join(WINDOW_TYPES)})'
+            raise AnalysisConfigError(msg)
+        self.detector.check()
+        if self.clip_level is not None and not self.clip_level > 0:
+            msg = f'clip_level {self.clip_level} m/s^2 must be > 0'
+            raise AnalysisConfigError(msg)
+        if self.clip_run < 2:  # noqa: PLR2004
+            msg = f'clip_run {self.clip_run} must be >= 2'
+            raise AnalysisConfigError(msg)
+        positive = {
+            'stale_timeout_s': self.stale_timeout_s,
+            'speed_map_max': self.speed_map_max,
+            'speed_map_step': self.speed_map_step,
+            'freq_map_step': self.freq_map_step,
+            'compare_speed_band': self.compare_speed_band,
+        }
+        bad = [name for name, value in positive.items() if not value > 0]
+        if bad:
+            msg = f'analysis option(s) must be > 0: {", ".join(bad)}'
+            raise AnalysisConfigError(msg)
+        if self.viewer_lines < 8:  # noqa: PLR2004
+            msg = f'viewer_lines {self.viewer_lines} must be >= 8'
+            raise AnalysisConfigError(msg)

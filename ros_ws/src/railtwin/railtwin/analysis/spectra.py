@@ -1,0 +1,181 @@
+"""Spectra of one window of samples, vectorised over the channels of a location.
+
+Symbols: x the samples of a window, shape (N, c) (m/s^2); fs the sampling rate (Hz);
+w the window function (scipy.signal.get_window); delta_f = fs / N (Hz).
+
+- Welch PSD ((m/s^2)^2/Hz): segments of ``nperseg`` samples, ``noverlap`` overlap, the
+  mean of each segment removed, density scaling, mean over segments; the same numbers as
+  ``scipy.signal.welch(x, fs, window, nperseg, noverlap, axis=0)`` (tested), computed in
+  float32 with one FFT call because scipy's version costs six times as much here.
+- Single-sided amplitude spectrum (m/s^2): A_k = 2 |X_k| / sum(w) over the whole window, so
+  that a sinusoid of amplitude a reads a at its line.
+- Dominant frequency: the largest line in a band, refined by fitting a parabola to the
+  log-amplitude of the line and its two neighbours (exact for a Gaussian peak; for a Hann
+  window the error is below 0.01 delta_f).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import numpy.typing as npt
+import scipy.fft
+import scipy.signal
+
+from railtwin.analysis.config import WindowType
+
+F32 = npt.NDArray[np.float32]
+F64 = npt.NDArray[np.float64]
+
+#: Floor of the log in the peak interpolation (m/s^2): keeps log() finite on exact zeros.
+_TINY = 1e-30
+
+
+@lru_cache(maxsize=32)
+def window_values(kind: WindowType, n: int) -> F32:
+    """The periodic window ``kind`` of ``n`` samples (scipy.signal.get_window), float32."""
+    return np.asarray(scipy.signal.get_window(kind, n, fftbins=True), dtype=np.float32)
+
+
+def welch_psd(
+    x: F32, fs: float, *, nperseg: int, noverlap: int, window: WindowType = 'hann'
+) -> tuple[F64, F32]:
+    """Welch power spectral density of every column of ``x``.
+
+    Args:
+        x: Samples, shape (N, c) (m/s^2), N >= nperseg.
+        fs: Sampling rate (Hz).
+        nperseg: Segment length (samples).
+        noverlap: Overlap of consecutive segments (samples), < nperseg.
+        window: Window function name.
+
+    Returns:
+        Frequencies (Hz), shape (nperseg // 2 + 1,), and the PSD ((m/s^2)^2/Hz), shape (nf, c).
+    """
+    w = window_values(window, nperseg)
+    step = nperseg - noverlap
+    segs = np.lib.stride_tricks.sliding_window_view(x, nperseg, axis=0)[::step]  # (s, c, nperseg)
+    segs = segs - segs.mean(axis=-1, keepdims=True)
+    spec = scipy.fft.rfft(segs * w, axis=-1)
+    power = (spec.real**2 + spec.imag**2).mean(axis=0).T.astype(np.float32)  # (nf, c)
+    scale = 1.0 / (fs * float(np.sum(w.astype(np.float64) ** 2)))
+    power *= np.float32(scale)
+    # One-sided: double every line but DC (and Nyquist for an even segment).
+    last = power.shape[0] - 1 if nperseg % 2 == 0 else power.shape[0]
+    power[1:last] *= 2.0
+    return scipy.fft.rfftfreq(nperseg, 1.0 / fs), power
+
+
+def segment_spectra(
+    x: F32, *, nperseg: int, noverlap: int, window: WindowType, lines: slice
+) -> npt.NDArray[np.complex64]:
+    """Windowed FFT of every Welch segment at the lines ``lines``, shape (s, nl, c).
+
+    Kept per window so that the cross-spectrum of two streams (and so their coherence)
+    can be formed later without keeping the samples.
+    """
+    w = window_values(window, nperseg)
+    step = nperseg - noverlap
+    segs = np.lib.stride_tricks.sliding_window_view(x, nperseg, axis=0)[::step]
+    segs = segs - segs.mean(axis=-1, keepdims=True)
+    spec = scipy.fft.rfft(segs * w, axis=-1)[:, :, lines]
+    return np.ascontiguousarray(np.transpose(spec, (0, 2, 1))).astype(np.complex64)
+
+
+def amplitude_spectrum(x: F32, fs: float, *, window: WindowType = 'hann') -> tuple[F64, F32]:
+    """Single-sided amplitude spectrum of every column over the whole window.
+
+    Returns:
+        Frequencies (Hz), shape (N // 2 + 1,), and amplitudes (m/s^2), shape (nf, c).
+    """
+    n = x.shape[0]
+    w = window_values(window, n)
+    centred = x - x.mean(axis=0, keepdims=True)
+    spec = scipy.fft.rfft(centred * w[:, None], axis=0)
+    amp = np.abs(spec).astype(np.float32) * np.float32(2.0 / float(np.sum(w, dtype=np.float64)))
+    amp[0] *= 0.5
+    return scipy.fft.rfftfreq(n, 1.0 / fs), amp
+
+
+def interpolate_peak(amp: F32, k: int, df: float) -> tuple[float, float]:
+    """Sub-line frequency (Hz) and amplitude of the peak at line ``k`` of ``amp`` (1-D).
+
+    Fits a parabola to the log-amplitudes of lines k - 1, k, k + 1; at an edge the line
+    itself is returned.
+    """
+    if k <= 0 or k >= amp.shape[0] - 1:
+        return k * df, float(amp[k])
+    a, b, c = np.log(np.maximum(amp[k - 1 : k + 2].astype(np.float64), _TINY))
+    denom = a - 2.0 * b + c
+    if denom >= 0:  # not a maximum (flat or dip): keep the line
+        return k * df, float(amp[k])
+    p = 0.5 * (a - c) / denom
+    return (k + p) * df, float(np.exp(b - 0.25 * (a - c) * p))
+
+
+@dataclass(frozen=True)
+class Peaks:
+    """The strongest peaks of one channel's spectrum in a band.
+
+    Attributes:
+        frequency: Interpolated frequencies (Hz), strongest first.
+        amplitude: Interpolated amplitudes (m/s^2).
+        snr: Amplitude over the median amplitude of the band (1).
+        floor: Median amplitude of the band (m/s^2).
+    """
+
+    frequency: F64
+    amplitude: F64
+    snr: F64
+    floor: float
+
+
+def band_lines(freqs: F64, f_low: float, f_high: float) -> slice:
+    """The lines of ``freqs`` within [f_low, f_high], as a slice (DC never included)."""
+    lo = max(1, int(np.searchsorted(freqs, f_low, side='left')))
+    hi = int(np.searchsorted(freqs, f_high, side='right'))
+    return slice(lo, max(lo + 1, hi))
+
+
+def find_peaks(amp: F32, df: float, lines: slice, *, snr: float, count: int) -> Peaks:
+    """The ``count`` strongest local maxima of ``amp`` (1-D) in ``lines`` above ``snr`` x floor."""
+    seg = amp[lines]
+    floor = float(np.median(seg)) if seg.size else 0.0
+    if seg.size < 3 or floor <= 0:  # noqa: PLR2004
+        empty = np.zeros(0)
+        return Peaks(empty, empty, empty, floor)
+    inner = seg[1:-1]
+    is_max = (inner > seg[:-2]) & (inner >= seg[2:]) & (inner > snr * floor)
+    cand = np.flatnonzero(is_max) + 1
+    if cand.size > count:
+        cand = cand[np.argsort(seg[cand])[::-1][:count]]
+    else:
+        cand = cand[np.argsort(seg[cand])[::-1]]
+    start = lines.start or 0
+    freqs = np.empty(cand.size)
+    amps = np.empty(cand.size)
+    for i, j in enumerate(cand):
+        freqs[i], amps[i] = interpolate_peak(amp, start + int(j), df)
+    return Peaks(freqs, amps, amps / floor, floor)
+
+
+def dominant(amp: F32, df: float, lines: slice) -> tuple[float, float]:
+    """Dominant frequency (Hz, interpolated) and amplitude (m/s^2) of ``amp`` (1-D) in ``lines``."""
+    seg = amp[lines]
+    k = (lines.start or 0) + int(np.argmax(seg))
+    return interpolate_peak(amp, k, df)
+
+
+def decimate_peaks(values: F32, lines: int) -> tuple[npt.NDArray[np.intp], F32]:
+    """Peak-preserving decimation: the index and value of the maximum of each group of lines."""
+    n = values.shape[0]
+    if n <= lines:
+        return np.arange(n), values
+    group = int(np.ceil(n / lines))
+    pad = (-n) % group
+    padded = np.concatenate([values, np.full(pad, -np.inf, dtype=values.dtype)]) if pad else values
+    blocks = padded.reshape(-1, group)
+    idx = np.argmax(blocks, axis=1) + np.arange(blocks.shape[0]) * group
+    return idx, values[idx]

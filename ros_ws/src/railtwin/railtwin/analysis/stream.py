@@ -1,0 +1,217 @@
+"""Per-location ring buffer of one stream, with its data-quality bookkeeping.
+
+A stream is the sequence of AccelBlocks of one (source, location). The buffer keeps the
+last ``capacity`` samples of every channel (bounded memory) and a parallel mask of bad
+samples (NaN, Inf or clipped; stored as 0 so that the FFT of a window stays finite).
+
+- A gap in ``first_sample_index`` (a lost block) starts a new contiguous run: no window
+  may begin before the first sample after the gap.
+- A block that goes back in time (index or stamp) is a time jump: ``feed`` reports it and
+  the caller resets its state.
+- Windows end on a grid of the absolute sample index (multiples of the hop), so that the
+  windows of the measured and the twin streams of one location line up in time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from railtwin.blocks import NS_PER_S, AccelBlock
+from railtwin.layout import Axis
+
+FeedResult = Literal['ok', 'gap', 'jump', 'restart']
+
+
+@dataclass
+class QualityCounters:
+    """Counts of data-quality events of one stream (since the last reset).
+
+    Attributes:
+        blocks: Blocks received.
+        samples: Samples received (per channel).
+        gaps: Lost-block gaps detected.
+        lost_samples: Samples missing in those gaps.
+        nonfinite_samples: NaN or Inf samples (all channels).
+        clipped_samples: Clipped samples (all channels).
+        skipped_windows: Channel windows not analysed because they held bad samples.
+        gap_windows: Windows not analysed because they spanned a gap.
+        time_jumps: Jumps back in time seen.
+        restarts: Changes of channels or sampling rate (the stream was restarted).
+    """
+
+    blocks: int = 0
+    samples: int = 0
+    gaps: int = 0
+    lost_samples: int = 0
+    nonfinite_samples: int = 0
+    clipped_samples: int = 0
+    skipped_windows: int = 0
+    gap_windows: int = 0
+    time_jumps: int = 0
+    restarts: int = 0
+
+    def as_dict(self) -> dict[str, int]:
+        """The counters as a plain dict (for JSON)."""
+        return dict(vars(self))
+
+
+class LocationStream:
+    """The ring buffer of one (source, location) stream.
+
+    Args:
+        capacity: Samples kept per channel (the longest window).
+        clip_level: |a| >= clip_level is clipped (m/s^2); None disables the level test.
+        clip_run: Identical samples at the block extreme that count as clipping (1).
+        clip_min_level: Flat tops below this magnitude are not clipping (m/s^2).
+    """
+
+    def __init__(
+        self, *, capacity: int, clip_level: float | None, clip_run: int, clip_min_level: float
+    ) -> None:
+        self.capacity = capacity
+        self.clip_level = clip_level
+        self.clip_run = clip_run
+        self.clip_min_level = clip_min_level
+        self.counters = QualityCounters()
+        self.channels: tuple[int, ...] = ()
+        self.axes: tuple[Axis, ...] = ()
+        self.unavailable: tuple[int, ...] = ()
+        self.sample_rate = 0.0
+        self._buf: npt.NDArray[np.float32] = np.zeros((0, 0), dtype=np.float32)
+        self._bad: npt.NDArray[np.bool_] = np.zeros((0, 0), dtype=bool)
+        self._next_index: int | None = None
+        self._last_stamp_ns = -1
+        self._run_start = 0  # first index of the current contiguous run
+        self.first_index = 0  # first index since the stream (re)started
+        self._origin = (0, 0)  # (index, stamp_ns) of a reference sample of the current run
+        self.last_block_stamp_ns: int | None = None
+
+    @property
+    def started(self) -> bool:
+        """True once a block has been taken."""
+        return self._next_index is not None
+
+    @property
+    def next_index(self) -> int:
+        """Index of the next expected sample (0 before the first block)."""
+        return self._next_index or 0
+
+    @property
+    def run_start(self) -> int:
+        """First sample index of the current contiguous run."""
+        return self._run_start
+
+    def stamp_of(self, index: int) -> int:
+        """Stamp of sample ``index`` of the current run (ns), from the run's reference sample."""
+        ref_index, ref_ns = self._origin
+        return ref_ns + round((index - ref_index) * NS_PER_S / self.sample_rate)
+
+    def feed(self, block: AccelBlock) -> FeedResult:
+        """Append a block; 'jump' means the block went back in time and was not taken."""
+        if self.started and (
+            block.first_sample_index < self.next_index or block.stamp_ns < self._last_stamp_ns
+        ):
+            self.counters.time_jumps += 1
+            return 'jump'
+        result: FeedResult = 'ok'
+        if not self.started or block.channels != self.channels or block.sample_rate != self.sample_rate:
+            result = 'restart' if self.started else 'ok'
+            self._start(block)
+        elif block.first_sample_index > self.next_index:
+            self.counters.gaps += 1
+            self.counters.lost_samples += block.first_sample_index - self.next_index
+            self._run_start = block.first_sample_index
+            self._origin = (block.first_sample_index, block.stamp_ns)
+            result = 'gap'
+        self._write(block)
+        return result
+
+    def _start(self, block: AccelBlock) -> None:
+        if self.started:
+            self.counters.restarts += 1
+        c = len(block.channels)
+        self.channels = block.channels
+        self.axes = block.axes
+        self.unavailable = block.unavailable_channels
+        self.sample_rate = block.sample_rate
+        self._buf = np.zeros((self.capacity, c), dtype=np.float32)
+        self._bad = np.zeros((self.capacity, c), dtype=bool)
+        self._run_start = block.first_sample_index
+        self.first_index = block.first_sample_index
+        self._origin = (block.first_sample_index, block.stamp_ns)
+        self._next_index = block.first_sample_index
+
+    def _write(self, block: AccelBlock) -> None:
+        x = np.asarray(block.samples, dtype=np.float32)
+        bad = self._flag(x)
+        if bad.any():
+            x = np.where(bad, np.float32(0.0), x)
+        n = x.shape[0]
+        if n > self.capacity:  # only the newest samples can ever be part of a window
+            x, bad = x[-self.capacity :], bad[-self.capacity :]
+        start = (block.first_sample_index + n - x.shape[0]) % self.capacity
+        first = min(x.shape[0], self.capacity - start)
+        self._buf[start : start + first] = x[:first]
+        self._bad[start : start + first] = bad[:first]
+        if first < x.shape[0]:
+            self._buf[: x.shape[0] - first] = x[first:]
+            self._bad[: x.shape[0] - first] = bad[first:]
+        self._next_index = block.next_index
+        self._last_stamp_ns = block.stamp_ns
+        self.last_block_stamp_ns = block.stamp_ns
+        self.unavailable = block.unavailable_channels
+        self.counters.blocks += 1
+        self.counters.samples += n
+
+    def _flag(self, x: npt.NDArray[np.float32]) -> npt.NDArray[np.bool_]:
+        """Mask of NaN/Inf and clipped samples; counts them."""
+        finite = np.isfinite(x)
+        bad = ~finite
+        self.counters.nonfinite_samples += int(bad.sum())
+        clipped = np.zeros_like(bad)
+        if self.clip_level is not None:
+            clipped |= finite & (np.abs(x) >= self.clip_level)
+        if x.shape[0] >= self.clip_run:
+            clipped |= self._flat_tops(np.where(finite, x, np.float32(0.0)))
+        self.counters.clipped_samples += int((clipped & ~bad).sum())
+        return bad | clipped
+
+    def _flat_tops(self, x: npt.NDArray[np.float32]) -> npt.NDArray[np.bool_]:
+        """Samples in runs of ``clip_run`` identical values at the block extreme (|a| large)."""
+        hi = x.max(axis=0)
+        lo = x.min(axis=0)
+        at_top = ((x == hi) & (hi >= self.clip_min_level)) | ((x == lo) & (lo <= -self.clip_min_level))
+        if not at_top.any():
+            return np.zeros_like(at_top)
+        # Runs of clip_run consecutive True values, by a moving sum over the run length.
+        k = self.clip_run
+        csum = np.concatenate(
+            [np.zeros((1, x.shape[1]), dtype=np.int32), np.cumsum(at_top, axis=0, dtype=np.int32)]
+        )
+        full = (csum[k:] - csum[:-k]) == k  # run of k starting at row i
+        mask = np.zeros_like(at_top)
+        for shift in range(k):  # mark every sample of every full run
+            mask[shift : shift + full.shape[0]] |= full
+        return np.asarray(mask, dtype=bool)
+
+    def window(self, end: int, length: int) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]] | None:
+        """Samples (length, c) ending before index ``end`` and the channels holding bad samples.
+
+        Returns None when the window reaches before the current run (a gap or the stream
+        start) or beyond the newest sample.
+        """
+        start = end - length
+        if start < self._run_start or end > self.next_index or length > self.capacity:
+            return None
+        i0 = start % self.capacity
+        i1 = i0 + length
+        if i1 <= self.capacity:
+            return self._buf[i0:i1].copy(), np.asarray(self._bad[i0:i1].any(axis=0), dtype=bool)
+        split = self.capacity - i0
+        data = np.concatenate([self._buf[i0:], self._buf[: length - split]]).astype(np.float32, copy=False)
+        bad = self._bad[i0:].any(axis=0) | self._bad[: length - split].any(axis=0)
+        return data, np.asarray(bad, dtype=bool)

@@ -1,0 +1,93 @@
+"""Spectra of synthetic windows with known answers (synthetic signals, not measurements)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.signal
+from railtwin.analysis.spectra import (
+    amplitude_spectrum,
+    band_lines,
+    decimate_peaks,
+    dominant,
+    find_peaks,
+    welch_psd,
+)
+
+FS = 2000.0
+
+
+def _tone(freq: float, amp: float, seconds: float, *, noise: float = 0.0, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    t = np.arange(round(seconds * FS)) / FS
+    x = amp * np.sin(2 * np.pi * freq * t + 0.3) + noise * rng.standard_normal(t.size)
+    return x.astype(np.float32)[:, None]
+
+
+@pytest.mark.parametrize('window', ['hann', 'hamming', 'blackman'])
+def test_welch_equals_scipy_welch(window: str) -> None:
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal((8000, 3)).astype(np.float32)  # synthetic noise
+    f, p = welch_psd(x, FS, nperseg=4000, noverlap=2000, window=window)  # type: ignore[arg-type]
+    f_ref, p_ref = scipy.signal.welch(
+        x.astype(np.float64), FS, window=window, nperseg=4000, noverlap=2000, axis=0
+    )
+    np.testing.assert_allclose(f, f_ref)
+    np.testing.assert_allclose(p, p_ref, rtol=2e-4, atol=1e-12)
+
+
+def test_psd_integrates_to_the_variance_of_white_noise() -> None:
+    rng = np.random.default_rng(2)
+    x = (0.5 * rng.standard_normal((40000, 1))).astype(np.float32)  # synthetic white noise, sigma 0.5
+    f, p = welch_psd(x, FS, nperseg=2000, noverlap=1000)
+    variance = float(np.sum(p[:, 0]) * (f[1] - f[0]))
+    assert variance == pytest.approx(0.25, rel=0.03)
+
+
+def test_amplitude_spectrum_reads_the_sine_amplitude() -> None:
+    x = _tone(40.0, 0.7, 4.0)  # 40 Hz lies on a line of a 4 s window
+    f, a = amplitude_spectrum(x, FS)
+    k = int(np.argmax(a[:, 0]))
+    assert f[k] == pytest.approx(40.0)
+    assert a[k, 0] == pytest.approx(0.7, rel=1e-3)
+
+
+@pytest.mark.parametrize('freq', [1.73, 2.58, 3.48, 4.27, 5.08, 1.61, 3.333, 19.1])
+def test_dominant_frequency_is_within_one_percent_between_lines(freq: float) -> None:
+    # The five frequencies of seed 000 Table 1 (measured) and a few off-line values; 4 s window.
+    x = _tone(freq, 0.2, 4.0, noise=0.02, seed=3)
+    f, a = amplitude_spectrum(x, FS)
+    lines = band_lines(f, 0.5, 20.0)
+    f_dom, a_dom = dominant(a[:, 0], f[1] - f[0], lines)
+    assert abs(f_dom / freq - 1) < 0.01
+    assert abs(f_dom / freq - 1) < 0.003  # in fact better than 0.3 % at this noise level
+    assert a_dom == pytest.approx(0.2, rel=0.2)
+
+
+def test_band_lines_exclude_dc() -> None:
+    f = np.arange(0, 10.0, 0.25)
+    lines = band_lines(f, 0.0, 5.0)
+    assert lines.start == 1
+    assert f[lines.stop - 1] == 5.0
+
+
+def test_find_peaks_reports_two_tones_and_nothing_on_noise() -> None:
+    x = _tone(3.0, 0.3, 4.0, noise=0.05, seed=4) + _tone(7.5, 0.15, 4.0)
+    f, a = amplitude_spectrum(x, FS)
+    lines = band_lines(f, 0.5, 20.0)
+    peaks = find_peaks(a[:, 0], f[1] - f[0], lines, snr=6.0, count=3)
+    assert peaks.frequency.size == 2
+    assert peaks.frequency[0] == pytest.approx(3.0, rel=0.005)
+    assert peaks.frequency[1] == pytest.approx(7.5, rel=0.005)
+    noise = _tone(1.0, 0.0, 4.0, noise=0.05, seed=5)
+    f, a = amplitude_spectrum(noise, FS)
+    assert find_peaks(a[:, 0], f[1] - f[0], lines, snr=6.0, count=3).frequency.size == 0
+
+
+def test_decimation_keeps_the_peak() -> None:
+    values = np.zeros(1001, dtype=np.float32)
+    values[517] = 5.0
+    idx, dec = decimate_peaks(values, 100)
+    assert dec.size <= 101
+    assert 517 in idx
+    assert dec.max() == 5.0
