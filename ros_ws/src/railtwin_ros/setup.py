@@ -23,6 +23,7 @@ setup(
         'console_scripts': [
             'synthetic_source = railtwin_ros.synthetic_source:main',
             'topic_monitor = railtwin_ros.topic_monitor:main',
+            'record = railtwin_ros.record:main',
         ],
     },
 )
