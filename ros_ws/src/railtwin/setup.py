@@ -15,6 +15,7 @@ setup(
         f'{PACKAGE}.data': ['*.csv'],
         f'{PACKAGE}.data.presets': ['*.toml'],
         f'{PACKAGE}.interfaces': ['msg/*.msg'],
+        PACKAGE: ['py.typed'],
     },
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
