@@ -56,7 +56,7 @@ class BlockClock:
 
     def __init__(self, sample_rate: float, block_size: int, *, max_blocks: int = 20) -> None:
         if sample_rate <= 0 or block_size < 1 or max_blocks < 1:
-            msg = f'block clock: sample rate {sample_rate} Hz, block size {block_size}, max {max_blocks} invalid'
+            msg = f'block clock: {sample_rate=} Hz, {block_size=}, {max_blocks=}: all must be positive'
             raise RailtwinError(msg)
         self.sample_rate = sample_rate
         self.block_size = block_size
@@ -94,7 +94,7 @@ class BlockClock:
         """The complete blocks not yet produced at ``now_ns``, oldest first (at most ``max_blocks``)."""
         if self.origin_ns is None:
             return []
-        slots = []
+        slots: list[BlockSlot] = []
         while len(slots) < self.max_blocks:
             end_index = self.next_index + self.block_size
             # The block is complete when the clock has reached its last sample's time.
@@ -152,7 +152,8 @@ class OdometrySpeed:
             raise RailtwinError(msg)
         t = np.fromiter((s.stamp_ns for s in self._samples), dtype=np.int64, count=len(self._samples))
         v = np.fromiter((s.speed for s in self._samples), dtype=np.float64, count=len(self._samples))
-        return np.interp((times_ns - t[0]).astype(np.float64), (t - t[0]).astype(np.float64), v)
+        rel = (times_ns - t[0]).astype(np.float64)
+        return np.asarray(np.interp(rel, (t - t[0]).astype(np.float64), v), dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -205,4 +206,4 @@ class ProfileSpeed:
 
     def speeds(self, times_s: FloatArray) -> FloatArray:
         """Speed (m/s) at each time from the stream start."""
-        return np.interp(times_s, np.asarray(self.times_s), np.asarray(self.speeds_mps))
+        return np.asarray(np.interp(times_s, self.times_s, self.speeds_mps), dtype=np.float64)
