@@ -9,6 +9,7 @@ from types import TracebackType
 from typing import Any, Self
 
 from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.rosbag2 import Reader as Reader2
 from rosbags.rosbag2 import ReaderError
 from rosbags.typesys.base import TypesysError
 from ruamel.yaml import YAML
@@ -67,8 +68,12 @@ class BagReader:
             )
             msg = f'{self.path}: bag folder has no {METADATA_NAME}{hint}'
             raise BagError(msg)
-        reader = AnyReader([self.path], default_typestore=typestore())
         try:
+            reader = AnyReader([self.path], default_typestore=typestore())
+            if not reader.is2:
+                # AnyReader takes any path ending in .bag for a ROS 1 bag file; a folder is rosbag2.
+                reader.is2 = True
+                reader.readers = [Reader2(self.path)]
             reader.open()
         except _READ_ERRORS as err:
             msg = f'{self.path}: cannot open bag: {_one_line(err)}'

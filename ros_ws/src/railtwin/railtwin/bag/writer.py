@@ -15,7 +15,8 @@ from typing import Literal, Self
 from rosbags.interfaces import Connection
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer, WriterError
 
-from railtwin.bag.codec import block_to_msg, odom_to_msg, serialize
+from railtwin.bag.cdr_block import encode_block
+from railtwin.bag.codec import odom_to_msg, serialize
 from railtwin.bag.typestore import typestore
 from railtwin.blocks import AccelBlock
 from railtwin.errors import BagError
@@ -55,6 +56,7 @@ class BagWriter:
         self._writer: Writer | None = None
         self._connections: dict[str, Connection] = {}
         self.counts: dict[str, int] = {}
+        self._files: dict[str, str] = {}
 
     def __enter__(self) -> Self:
         """Open the temporary bag."""
@@ -94,6 +96,8 @@ class BagWriter:
         for item in self._tmp.iterdir():
             if item.name.startswith(self._tmp.name):
                 item.rename(self._tmp / item.name.replace(self._tmp.name, self.path.name, 1))
+        for name, text in self._files.items():
+            (self._tmp / name).write_text(text, encoding='utf-8')
         metadata = self._tmp / 'metadata.yaml'
         metadata.write_text(
             metadata.read_text(encoding='utf-8').replace(self._tmp.name, self.path.name),
@@ -104,6 +108,13 @@ class BagWriter:
     def set_metadata(self, key: str, value: str) -> None:
         """Store a key-value pair in the bag's ``custom_data``."""
         self._require().set_custom_data(key, value)
+
+    def add_file(self, name: str, text: str) -> None:
+        """Put a text file (e.g. ``quality.json``) into the bag folder when it is completed."""
+        if '/' in name or name in {'', '.', '..', 'metadata.yaml'} or name.endswith(('.mcap', '.db3')):
+            msg = f'{self.path}: {name!r} is not a file name the bag folder can take'
+            raise BagError(msg)
+        self._files[name] = text
 
     def write_raw(self, topic: str, msgtype: str, timestamp_ns: int, data: bytes) -> None:
         """Write one serialized message (CDR) with its receive time (ns)."""
@@ -121,9 +132,7 @@ class BagWriter:
 
     def write_block(self, topic: str, block: AccelBlock) -> None:
         """Write a block, stamped with the time of its first sample."""
-        self.write_raw(
-            topic, ACCEL_BLOCK_TYPE, block.stamp_ns, serialize(block_to_msg(block), ACCEL_BLOCK_TYPE)
-        )
+        self.write_raw(topic, ACCEL_BLOCK_TYPE, block.stamp_ns, encode_block(block))
 
     def write_odom(self, topic: str, odom: OdomSample) -> None:
         """Write one odometry sample."""

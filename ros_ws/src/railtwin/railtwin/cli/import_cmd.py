@@ -1,0 +1,151 @@
+"""``railtwin import``: field data (CSV, MATLAB .mat, IMU bag) into a bag of blocks."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from railtwin.bag.writer import Storage
+from railtwin.cli.common import add_json_flag, print_json
+from railtwin.cli.progress import progress
+from railtwin.errors import RailtwinError
+from railtwin.fielddata.errors import FieldDataError
+from railtwin.fielddata.importer import (
+    BLOCK_SIZE,
+    NOMINAL_RATE,
+    ODOM_RATE,
+    ImportOptions,
+    ImportResult,
+    import_table,
+)
+from railtwin.fielddata.sources import detect_kind, open_table
+from railtwin.fielddata.table import check_units
+from railtwin.layout import load_layout
+
+ORDER = 20
+STORAGES: tuple[Storage, ...] = ('mcap', 'sqlite3')
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the subcommand."""
+    p = sub.add_parser(
+        'import',
+        help='import field data (CSV, .mat, or a bag of sensor_msgs/Imu) into a bag of AccelBlocks',
+        description=(
+            'CSV: header row, time_s, optional speed_kmh/distance_m, channels ch01..ch39. '
+            'MAT v5/v7: time_s, optional speed_kmh, data (N x C) + channels, or vectors ch01..ch39. '
+            'A rosbag2 folder of sensor_msgs/Imu needs --map TOPIC=LOCATION.'
+        ),
+    )
+    p.add_argument(
+        'file', metavar='FILE', help='CSV or .mat file, or a rosbag2 bag folder of sensor_msgs/Imu'
+    )
+    p.add_argument('--out', required=True, metavar='BAG', help='bag folder to create (must not exist)')
+    p.add_argument(
+        '--units', default='m/s2', help='units of the channel values: volts, g or m/s2 (default m/s2)'
+    )
+    p.add_argument('--layout', metavar='FILE', help='layout CSV (default: the bundled 39-channel layout)')
+    p.add_argument('--storage', default='mcap', help='mcap (default) or sqlite3')
+    p.add_argument('--block-size', type=int, default=BLOCK_SIZE, metavar='N', help='samples per block (200)')
+    p.add_argument('--rate', type=float, default=NOMINAL_RATE, help='nominal sample rate (Hz, default 2000)')
+    p.add_argument('--odom-rate', type=float, default=ODOM_RATE, help='odometry rate (Hz, default 50)')
+    p.add_argument(
+        '--start-time', type=float, default=0.0, metavar='S', help='epoch seconds added to time_s (0)'
+    )
+    p.add_argument(
+        '--map',
+        action='append',
+        default=[],
+        metavar='TOPIC=LOCATION',
+        help='IMU bags: which topic is which sensor location (repeatable)',
+    )
+    add_json_flag(p)
+    p.set_defaults(func=run)
+
+
+def _options(args: argparse.Namespace) -> ImportOptions:
+    if args.storage not in STORAGES:
+        msg = f'unknown --storage {args.storage!r} (expected mcap or sqlite3)'
+        raise RailtwinError(msg)
+    if not math.isfinite(args.start_time) or args.start_time < 0:
+        msg = f'--start-time {args.start_time} must be a finite number of seconds >= 0'
+        raise RailtwinError(msg)
+    options = ImportOptions(
+        units=check_units(args.units),
+        rate=args.rate,
+        block_size=args.block_size,
+        odom_rate=args.odom_rate,
+        start_ns=round(args.start_time * 1e9),
+        storage=args.storage,
+    )
+    options.check()
+    return options
+
+
+def run(args: argparse.Namespace) -> int:
+    """Import one file."""
+    options = _options(args)
+    out = Path(args.out)
+    if out.exists():
+        msg = f'{out}: exists already, not overwriting'
+        raise RailtwinError(msg)
+    layout = load_layout(args.layout)
+    path = Path(args.file)
+    if detect_kind(path) == 'bag':
+        from railtwin.fielddata.imu_bag import import_imu_bag, parse_map  # noqa: PLC0415  # only for bags
+
+        with progress(None, desc='import', unit='msg', enabled=None if not args.json else False) as bar:
+            result = import_imu_bag(path, out, layout, parse_map(args.map), options, progress=bar.update)
+    else:
+        if args.map:
+            msg = f'{path}: --map applies to bags of sensor_msgs/Imu only'
+            raise FieldDataError(msg)
+        with open_table(path, layout) as table:
+            unit = 'B' if detect_kind(path) == 'csv' else 'row'
+            with progress(
+                table.progress_total, desc='import', unit=unit, enabled=False if args.json else None
+            ) as bar:
+                result = import_table(table, out, layout, options, progress=bar.update)
+    _print(result, as_json=args.json)
+    return 0
+
+
+def _print(result: ImportResult, *, as_json: bool) -> None:
+    q = result.quality
+    if as_json:
+        print_json({'out': str(result.out), 'topics': result.topics, 'quality': q})
+        return
+    write = sys.stdout.write
+    write(f'wrote {result.out}: {sum(result.topics.values())} messages on {len(result.topics)} topics\n')
+    write(
+        f'  {q["rows"]} rows, {q["duration_s"]:.3f} s, measured rate {_num(q["measured_rate_hz"])} Hz '
+        f'(nominal {q["nominal_rate_hz"]:g} Hz), units {q["units"]}\n'
+    )
+    if q['absent_channels']:
+        write(f'  absent channels (unavailable): {_ranges(q["absent_channels"])}\n')
+    if q['ignored_columns']:
+        write(f'  ignored columns: {", ".join(q["ignored_columns"])}\n')
+    for note in q['notes']:
+        write(f'  note: {note}\n')
+    flags: list[dict[str, Any]] = q['flags']
+    write(f'quality: {"ok" if not flags else f"{len(flags)} flag(s)"}\n')
+    for f in flags:
+        where = f' ch{f["channel"]:02d}' if 'channel' in f else ''
+        write(f'  [{f["check"]}]{where}: {f["message"]}\n')
+
+
+def _num(x: object) -> str:
+    return f'{x:.6g}' if isinstance(x, float) and math.isfinite(x) else 'n/a'
+
+
+def _ranges(numbers: list[int]) -> str:
+    parts: list[str] = []
+    for n in numbers:
+        if parts and parts[-1].split('-')[-1] == str(n - 1):
+            parts[-1] = f'{parts[-1].split("-")[0]}-{n}'
+        else:
+            parts.append(str(n))
+    return ', '.join(parts)

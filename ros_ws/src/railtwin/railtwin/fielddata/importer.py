@@ -1,0 +1,300 @@
+"""Field data into a bag: rows of a table -> ``AccelBlock`` topics and odometry.
+
+Per location of the layout that the table has channels of, one topic
+``/measured/<location>/accel`` with blocks of ``block_size`` samples; its columns are the
+channels present (layout order), the others are listed as unavailable. Block stamps come
+from the time column (the time of the block's first row, plus ``start_ns``);
+``first_sample_index`` is the row index, contiguous. Odometry (``/measured/odom``: x =
+distance, vx = speed) every ``rate / odom_rate`` rows; distance integrated from speed
+(trapezoid) when only speed is given, speed differentiated from distance when only
+distance is. The quality report (:mod:`railtwin.fielddata.quality`) goes into the bag's
+``custom_data`` (``railtwin.quality``) and into ``quality.json`` in the bag folder.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from railtwin.bag.writer import BagWriter, Storage
+from railtwin.blocks import NS_PER_S, AccelBlock
+from railtwin.fielddata.errors import FieldDataError
+from railtwin.fielddata.quality import QualityCheck
+from railtwin.fielddata.table import RowChunk, Table, Units
+from railtwin.layout import STANDARD_GRAVITY, Axis, Layout
+from railtwin.odometry import OdomSample
+from railtwin.topics import accel_topic, odom_topic
+
+NOMINAL_RATE = 2000.0
+BLOCK_SIZE = 200
+ODOM_RATE = 50.0
+KMH = 1 / 3.6
+QUALITY_KEY = 'railtwin.quality'
+QUALITY_FILE = 'quality.json'
+
+
+@dataclass(frozen=True)
+class ImportOptions:
+    """How to import.
+
+    Attributes:
+        units: Units of the channel values.
+        rate: Nominal sample rate (Hz).
+        block_size: Samples per block.
+        odom_rate: Odometry rate (Hz).
+        start_ns: Added to ``time_s`` for the stamps (ns since the epoch).
+        storage: Bag storage.
+    """
+
+    units: Units = 'm/s2'
+    rate: float = NOMINAL_RATE
+    block_size: int = BLOCK_SIZE
+    odom_rate: float = ODOM_RATE
+    start_ns: int = 0
+    storage: Storage = 'mcap'
+
+    def check(self) -> None:
+        """Refuse impossible values."""
+        if not (math.isfinite(self.rate) and self.rate > 0):
+            msg = f'sample rate {self.rate} Hz must be > 0'
+            raise FieldDataError(msg)
+        if self.block_size < 1:
+            msg = f'block size {self.block_size} must be >= 1 sample'
+            raise FieldDataError(msg)
+        if not (math.isfinite(self.odom_rate) and 0 < self.odom_rate <= self.rate):
+            msg = f'odometry rate {self.odom_rate} Hz must be > 0 and <= the sample rate {self.rate} Hz'
+            raise FieldDataError(msg)
+
+
+@dataclass(frozen=True)
+class _Stream:
+    location: str
+    topic: str
+    columns: tuple[int, ...]
+    channels: tuple[int, ...]
+    axes: tuple[Axis, ...]
+    unavailable: tuple[int, ...]
+
+
+def unit_factors(layout: Layout, channels: tuple[int, ...], units: Units) -> npt.NDArray[np.float64]:
+    """Factor from the input units to m/s^2 of every channel (volts: the signed sensitivity)."""
+    if units == 'volts':
+        return np.array([layout.channel(c).volts_to_mps2(1.0) for c in channels])
+    return np.full(len(channels), STANDARD_GRAVITY if units == 'g' else 1.0)
+
+
+def streams_of(layout: Layout, channels: tuple[int, ...]) -> list[_Stream]:
+    """One stream per location that has at least one channel in the table."""
+    col = {c: j for j, c in enumerate(channels)}
+    out = []
+    for loc in layout.locations:
+        chans = layout.at(loc)
+        present = [c for c in chans if c.number in col]
+        if present:
+            out.append(
+                _Stream(
+                    location=loc,
+                    topic=accel_topic('measured', loc),
+                    columns=tuple(col[c.number] for c in present),
+                    channels=tuple(c.number for c in present),
+                    axes=tuple(c.axis for c in present),
+                    unavailable=tuple(c.number for c in chans if c.number not in col),
+                )
+            )
+    return out
+
+
+class _Odometry:
+    """Decimated odometry with distance integrated (or speed differentiated) across chunks."""
+
+    def __init__(self, step: int, *, has_speed: bool, has_distance: bool) -> None:
+        self.step = step
+        self.has_speed = has_speed
+        self.has_distance = has_distance
+        self.distance = 0.0
+        self.last: tuple[float, float] | None = None  # (time s, speed m/s) of the previous row
+        self.prev_odom: tuple[float, float] | None = None  # (time s, distance m) of the last sample
+
+    def samples(self, chunk: RowChunk, start_ns: int) -> list[OdomSample]:
+        rows = np.arange(chunk.first_row, chunk.first_row + chunk.n_rows)
+        picks = np.flatnonzero(rows % self.step == 0)
+        t = chunk.time_s
+        if chunk.distance_m is not None:
+            dist = chunk.distance_m
+        elif chunk.speed_kmh is not None:
+            dist = self._integrate(t, chunk.speed_kmh * KMH)
+        else:
+            return []
+        out = []
+        for k in picks:
+            tk, dk = float(t[k]), float(dist[k])
+            if not (math.isfinite(tk) and math.isfinite(dk)):
+                continue
+            if chunk.speed_kmh is not None:
+                speed = float(chunk.speed_kmh[k]) * KMH
+            elif self.prev_odom is not None and tk > self.prev_odom[0]:
+                speed = (dk - self.prev_odom[1]) / (tk - self.prev_odom[0])
+            else:
+                speed = 0.0
+            if not math.isfinite(speed):
+                continue
+            self.prev_odom = (tk, dk)
+            out.append(OdomSample(start_ns + round(tk * NS_PER_S), dk, speed))
+        return out
+
+    def _integrate(self, t: npt.NDArray[np.float64], v: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        v = np.where(np.isfinite(v), v, 0.0)
+        t_prev = np.concatenate(([self.last[0] if self.last else t[0]], t[:-1]))
+        v_prev = np.concatenate(([self.last[1] if self.last else v[0]], v[:-1]))
+        dt = np.where(np.isfinite(t - t_prev), np.maximum(t - t_prev, 0.0), 0.0)
+        dist = self.distance + np.cumsum(0.5 * (v + v_prev) * dt)
+        self.distance = float(dist[-1])
+        self.last = (float(t[-1]), float(v[-1]))
+        return dist
+
+
+class _Blocker:
+    """Cuts the rows into blocks of ``block_size`` per stream, carrying the remainder."""
+
+    def __init__(self, streams: list[_Stream], options: ImportOptions) -> None:
+        self.streams = streams
+        self.options = options
+        self.pending_t: npt.NDArray[np.float64] = np.zeros(0)
+        self.pending_v: npt.NDArray[np.float32] | None = None
+        self.next_row = 0
+        self.last_stamp: int | None = None
+
+    def feed(self, t: npt.NDArray[np.float64], values: npt.NDArray[np.float32], writer: BagWriter) -> None:
+        self.pending_t = np.concatenate((self.pending_t, t))
+        self.pending_v = values if self.pending_v is None else np.concatenate((self.pending_v, values))
+        n = self.options.block_size
+        full = (self.pending_t.size // n) * n
+        for start in range(0, full, n):
+            self._write(self.pending_t[start : start + n], self.pending_v[start : start + n], writer)
+        self.pending_t = self.pending_t[full:]
+        self.pending_v = self.pending_v[full:]
+
+    def finish(self, writer: BagWriter) -> None:
+        if self.pending_v is not None and self.pending_t.size:
+            self._write(self.pending_t, self.pending_v, writer)
+
+    def _write(self, t: npt.NDArray[np.float64], v: npt.NDArray[np.float32], writer: BagWriter) -> None:
+        rate = self.options.rate
+        if math.isfinite(t[0]):
+            stamp = self.options.start_ns + round(float(t[0]) * NS_PER_S)
+        else:  # NaN time: flagged by the quality check; the stamp follows the previous block
+            prev = self.last_stamp if self.last_stamp is not None else self.options.start_ns
+            stamp = prev + round(self.options.block_size * NS_PER_S / rate)
+        self.last_stamp = stamp
+        for s in self.streams:
+            block = AccelBlock(
+                stamp_ns=stamp,
+                location=s.location,
+                sample_rate=rate,
+                first_sample_index=self.next_row,
+                channels=s.channels,
+                axes=s.axes,
+                samples=np.ascontiguousarray(v[:, s.columns]),
+                unavailable_channels=s.unavailable,
+            )
+            writer.write_block(s.topic, block)
+        self.next_row += t.size
+
+
+@dataclass(frozen=True)
+class ImportResult:
+    """What an import wrote.
+
+    Attributes:
+        out: The bag folder.
+        topics: Messages per topic.
+        quality: The data-quality report.
+    """
+
+    out: Path
+    topics: dict[str, int]
+    quality: dict[str, Any]
+
+
+def import_table(
+    table: Table,
+    out: Path | str,
+    layout: Layout,
+    options: ImportOptions,
+    *,
+    progress: Callable[[int], object] | None = None,
+    metadata: dict[str, str] | None = None,
+) -> ImportResult:
+    """Stream a table into a new bag (written under a temporary name, renamed when complete).
+
+    Raises:
+        FieldDataError: Bad options or bad rows (nothing is left at ``out``).
+        BagError: ``out`` exists or cannot be written.
+    """
+    options.check()
+    out = Path(out)
+    streams = streams_of(layout, table.channels)
+    factors = unit_factors(layout, table.channels, options.units)
+    check = QualityCheck(table.source, layout, table.channels, options.units, options.rate)
+    step = max(1, round(options.rate / options.odom_rate))
+    odom = (
+        _Odometry(step, has_speed=table.has_speed, has_distance=table.has_distance)
+        if table.has_speed or table.has_distance
+        else None
+    )
+    if odom is None:
+        check.notes.append('no speed_kmh or distance_m: no odometry written')
+    blocker = _Blocker(streams, options)
+    rows = 0
+    with BagWriter(out, storage=options.storage) as writer:
+        for chunk, used in table.chunks():
+            values = chunk.values * factors
+            check.add(chunk.first_row, chunk.time_s, values)
+            if chunk.speed_kmh is not None:
+                check.speed_nan += int((~np.isfinite(chunk.speed_kmh)).sum())
+            blocker.feed(chunk.time_s, values.astype(np.float32), writer)
+            if odom is not None:
+                for sample in odom.samples(chunk, options.start_ns):
+                    writer.write_odom(odom_topic('measured'), sample)
+            rows += chunk.n_rows
+            if progress is not None:
+                progress(used)
+        if rows == 0:
+            msg = f'{table.source}: no data rows'
+            raise FieldDataError(msg)
+        blocker.finish(writer)
+        present = set(table.channels)
+        absent = tuple(c.number for c in layout.channels if c.number not in present)
+        report = check.report(absent=absent, ignored=table.ignored_columns)
+        text = json.dumps(_jsonable(report), indent=2, allow_nan=False)
+        writer.set_metadata(
+            QUALITY_KEY, json.dumps(_jsonable(report), separators=(',', ':'), allow_nan=False)
+        )
+        for key, value in {
+            'railtwin.source_file': table.source,
+            'railtwin.units': options.units,
+            'railtwin.block_size': str(options.block_size),
+            **(metadata or {}),
+        }.items():
+            writer.set_metadata(key, value)
+        writer.add_file(QUALITY_FILE, text + '\n')
+        counts = dict(writer.counts)
+    return ImportResult(out=out, topics=counts, quality=report)
+
+
+def _jsonable(data: object) -> object:
+    """NaN/Inf become None so the report is strict JSON."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {str(k): _jsonable(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_jsonable(v) for v in data]
+    return data

@@ -1,0 +1,197 @@
+"""MATLAB .mat (v5/v7) tables.
+
+Variables: ``time_s``, optional ``speed_kmh``/``distance_m``, and the
+channels either as ``data`` (N x C) with ``channels`` (C numbers, or names like ``ch01``) or
+as vectors ``ch01`` .. ``ch39``. The arrays are memory-mapped (see
+:mod:`railtwin.fielddata.matv5`) and read in row blocks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Self
+
+import numpy as np
+import numpy.typing as npt
+import scipy.io
+
+from railtwin.fielddata.errors import FieldDataError
+from railtwin.fielddata.matv5 import MatFile
+from railtwin.fielddata.table import (
+    CHUNK_ROWS,
+    DISTANCE,
+    SPEED,
+    TIME,
+    RowChunk,
+    channel_number,
+    check_channels,
+)
+
+DATA = 'data'
+CHANNELS = 'channels'
+
+
+class MatTable:
+    """A .mat file opened for streaming; a context manager (temporary files).
+
+    Args:
+        path: The .mat file.
+        valid_channels: Channel numbers of the sensor layout.
+        chunk_rows: Rows per chunk.
+    """
+
+    def __init__(self, path: Path | str, valid_channels: set[int], *, chunk_rows: int = CHUNK_ROWS) -> None:
+        self.path = Path(path)
+        self.chunk_rows = chunk_rows
+        self._data: npt.NDArray[np.generic] | None = None
+        self._columns: list[npt.NDArray[np.generic]] = []
+        self._mat = MatFile(self.path)
+        try:
+            self._setup(valid_channels)
+        except BaseException:
+            self._mat.close()
+            raise
+
+    def __enter__(self) -> Self:
+        """The open table."""
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        """Remove temporary files."""
+        self.close()
+
+    def close(self) -> None:
+        """Drop the maps and remove temporary files."""
+        self._columns = []
+        self._data = None
+        self._mat.close()
+
+    def _vector(self, name: str) -> npt.NDArray[np.generic]:
+        arr = self._mat.arrays.get(name)
+        if arr is None:
+            what = 'is not a numeric array' if name in self._mat.other else 'is missing'
+            msg = f'{self.path}: variable {name} {what}'
+            raise FieldDataError(msg)
+        if sum(d > 1 for d in arr.shape) > 1:
+            msg = f'{self.path}: variable {name} has shape {"x".join(map(str, arr.shape))}, expected a vector'
+            raise FieldDataError(msg)
+        return arr.open().reshape(-1, order='F')
+
+    def _setup(self, valid: set[int]) -> None:
+        names = self._mat.names
+        if TIME not in names:
+            msg = f'{self.path}: no variable {TIME} (variables: {", ".join(sorted(names)) or "none"})'
+            raise FieldDataError(msg)
+        self._time = self._vector(TIME)
+        n = int(self._time.shape[0])
+        self._speed = self._vector(SPEED) if SPEED in names else None
+        self._distance = self._vector(DISTANCE) if DISTANCE in names else None
+        self._data = None
+        self._columns = []
+        vectors = sorted((c, name) for name in names if (c := channel_number(name)) is not None)
+        if DATA in names:
+            channels = self._matrix_channels(n)
+        else:
+            channels = [c for c, _ in vectors]
+            self._columns = [self._vector(name) for _, name in vectors]
+        check_channels(str(self.path), channels, valid)
+        self._channels = tuple(channels)
+        for label, vec in [(SPEED, self._speed), (DISTANCE, self._distance)] + [
+            (name, col) for (_, name), col in zip(vectors, self._columns, strict=False)
+        ]:
+            if vec is not None and vec.shape[0] != n:
+                msg = f'{self.path}: {label} has {vec.shape[0]} samples, {TIME} has {n}'
+                raise FieldDataError(msg)
+        used = {TIME, SPEED, DISTANCE, DATA, CHANNELS} | (
+            {name for _, name in vectors} if DATA not in names else set()
+        )
+        self._ignored = tuple(sorted(names - used))
+        self._n = n
+
+    def _matrix_channels(self, n: int) -> list[int]:
+        arr = self._mat.arrays.get(DATA)
+        if arr is None or len(arr.shape) != 2:  # noqa: PLR2004
+            msg = f'{self.path}: variable {DATA} must be a numeric N x C matrix'
+            raise FieldDataError(msg)
+        data = arr.open()
+        if data.shape[0] != n and data.shape[1] == n:
+            data = data.T  # stored C x N: use it transposed
+        if data.shape[0] != n:
+            msg = f'{self.path}: {DATA} is {data.shape[0]} x {data.shape[1]}, {TIME} has {n} samples'
+            raise FieldDataError(msg)
+        self._data = data
+        channels = self._channel_list()
+        if len(channels) != data.shape[1]:
+            msg = (
+                f'{self.path}: {CHANNELS} names {len(channels)} channels, {DATA} has {data.shape[1]} columns'
+            )
+            raise FieldDataError(msg)
+        return channels
+
+    def _channel_list(self) -> list[int]:
+        if CHANNELS not in self._mat.names:
+            msg = f'{self.path}: variable {DATA} needs a {CHANNELS} variable (the channel of each column)'
+            raise FieldDataError(msg)
+        if CHANNELS in self._mat.arrays:
+            values = np.asarray(self._vector(CHANNELS), dtype=np.float64)
+            if not np.all(np.isfinite(values)) or np.any(values != np.round(values)):
+                msg = f'{self.path}: {CHANNELS} must hold whole channel numbers'
+                raise FieldDataError(msg)
+            return [int(v) for v in values]
+        raw = scipy.io.loadmat(self.path, variable_names=[CHANNELS], squeeze_me=True)[CHANNELS]
+        names = [str(x).strip() for x in np.atleast_1d(raw).ravel()]
+        numbers = [channel_number(x) for x in names]
+        if any(c is None for c in numbers):
+            msg = f'{self.path}: {CHANNELS} holds names that are not channels (expected ch01..ch39)'
+            raise FieldDataError(msg)
+        return [c for c in numbers if c is not None]
+
+    @property
+    def source(self) -> str:
+        """The file, for messages."""
+        return str(self.path)
+
+    @property
+    def channels(self) -> tuple[int, ...]:
+        """Channel number of each value column."""
+        return self._channels
+
+    @property
+    def has_speed(self) -> bool:
+        """True when there is a ``speed_kmh`` variable."""
+        return self._speed is not None
+
+    @property
+    def has_distance(self) -> bool:
+        """True when there is a ``distance_m`` variable."""
+        return self._distance is not None
+
+    @property
+    def ignored_columns(self) -> tuple[str, ...]:
+        """Variables the importer does not use."""
+        return self._ignored
+
+    @property
+    def progress_total(self) -> int:
+        """Number of rows."""
+        return self._n
+
+    def chunks(self) -> Iterator[tuple[RowChunk, int]]:
+        """(rows, rows consumed) in order, read from the maps block by block."""
+        for r0 in range(0, self._n, self.chunk_rows):
+            r1 = min(self._n, r0 + self.chunk_rows)
+            if self._data is not None:
+                values = np.asarray(self._data[r0:r1, :], dtype=np.float64)
+            else:
+                values = np.column_stack([np.asarray(c[r0:r1], dtype=np.float64) for c in self._columns])
+            chunk = RowChunk(
+                first_row=r0,
+                time_s=np.asarray(self._time[r0:r1], dtype=np.float64),
+                values=values.reshape(r1 - r0, len(self._channels)),
+                speed_kmh=None if self._speed is None else np.asarray(self._speed[r0:r1], dtype=np.float64),
+                distance_m=None
+                if self._distance is None
+                else np.asarray(self._distance[r0:r1], dtype=np.float64),
+            )
+            yield chunk, r1 - r0

@@ -1,0 +1,124 @@
+"""What every importer reads: a table of rows (one per sample) in chunks.
+
+A table has a time column (s), optional speed (km/h) and distance (m) columns, and the
+accelerometer channels it carries (test-layout numbers) in raw units (V, g or m/s^2).
+Readers stream the rows in chunks so that an hour of 39 channels at 2 kHz never needs to
+be in memory at once.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Literal, Protocol, get_args
+
+import numpy as np
+import numpy.typing as npt
+
+from railtwin.fielddata.errors import FieldDataError
+
+Units = Literal['volts', 'g', 'm/s2']
+UNITS: tuple[Units, ...] = get_args(Units)
+
+#: Rows per chunk a reader yields (about 0.5 MB per chunk of 40 float64 columns).
+CHUNK_ROWS = 20_000
+
+TIME = 'time_s'
+SPEED = 'speed_kmh'
+DISTANCE = 'distance_m'
+
+_CHANNEL = re.compile(r'^ch0*([1-9][0-9]*)$')
+
+
+@dataclass(frozen=True)
+class RowChunk:
+    """Consecutive rows of a table.
+
+    Attributes:
+        first_row: Index of the first row in the table.
+        time_s: Time of every row (s), shape (n,).
+        values: Channel values in the table's units, shape (n, n_channels), float64.
+        speed_kmh: Speed (km/h), shape (n,), or None.
+        distance_m: Distance (m), shape (n,), or None.
+    """
+
+    first_row: int
+    time_s: npt.NDArray[np.float64]
+    values: npt.NDArray[np.float64]
+    speed_kmh: npt.NDArray[np.float64] | None = None
+    distance_m: npt.NDArray[np.float64] | None = None
+
+    @property
+    def n_rows(self) -> int:
+        """Number of rows."""
+        return int(self.time_s.shape[0])
+
+
+class Table(Protocol):
+    """A readable table of samples."""
+
+    @property
+    def source(self) -> str:
+        """The input, for messages."""
+        ...
+
+    @property
+    def channels(self) -> tuple[int, ...]:
+        """Test-layout channel number of each value column."""
+        ...
+
+    @property
+    def has_speed(self) -> bool:
+        """True when the table has a speed column."""
+        ...
+
+    @property
+    def has_distance(self) -> bool:
+        """True when the table has a distance column."""
+        ...
+
+    @property
+    def ignored_columns(self) -> tuple[str, ...]:
+        """Columns the importer does not use."""
+        ...
+
+    @property
+    def progress_total(self) -> int:
+        """Total of the progress units (bytes or rows)."""
+        ...
+
+    def chunks(self) -> Iterator[tuple[RowChunk, int]]:
+        """(rows, progress units consumed) in order."""
+        ...
+
+
+def channel_number(name: str) -> int | None:
+    """The channel number of a column name like ``ch01`` or ``ch1``; None otherwise."""
+    match = _CHANNEL.match(name.strip().lower())
+    return int(match.group(1)) if match else None
+
+
+def check_units(units: str) -> Units:
+    """Validate a ``--units`` value."""
+    if units not in UNITS:
+        msg = f'unknown units {units!r} (expected one of {", ".join(UNITS)})'
+        raise FieldDataError(msg)
+    return units
+
+
+def check_channels(source: str, channels: list[int], valid: set[int]) -> None:
+    """Refuse duplicated channels and channels the layout does not have."""
+    seen: set[int] = set()
+    for number in channels:
+        if number in seen:
+            msg = f'{source}: channel {number} appears twice'
+            raise FieldDataError(msg)
+        seen.add(number)
+    unknown = sorted(seen - valid)
+    if unknown:
+        msg = f'{source}: channel(s) {", ".join(map(str, unknown))} are not in the sensor layout'
+        raise FieldDataError(msg)
+    if not channels:
+        msg = f'{source}: no channel columns (expected ch01..ch39 or ch1..ch39)'
+        raise FieldDataError(msg)
