@@ -1,0 +1,171 @@
+"""``railtwin simulate PRESET (--speed-kmh V | --speed-profile FILE) --duration S --out BAG``.
+
+Writes a rosbag2 bag with the 13 ``/sim/<location>/accel`` AccelBlock topics (2 kHz by default;
+the channels the model does not predict are listed as unavailable in every block) and
+``/sim/odom`` odometry (distance, speed) at 50 Hz. Stamps start at ``--start-ns``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from railtwin.bag import BagWriter
+from railtwin.blocks import sample_stamp_ns
+from railtwin.cli.common import add_json_flag, print_json, print_table
+from railtwin.cli.progress import progress
+from railtwin.dynamics import (
+    ConstantSpeed,
+    RecordedSpeed,
+    SimBlock,
+    Simulator,
+    build_model,
+    default_excitation,
+    load_speed_profile,
+)
+from railtwin.dynamics.cli_support import KMH, add_preset_args, preset_from_args
+from railtwin.dynamics.speed import SpeedProfile
+from railtwin.errors import RailtwinError
+from railtwin.layout import Layout, load_layout
+from railtwin.odometry import OdomSample
+from railtwin.topics import accel_topic, odom_topic
+
+ORDER = 44
+ODOM_RATE = 50.0
+CHUNK_S = 1.0
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the subcommand."""
+    p = sub.add_parser('simulate', help='simulate the 13 sensor locations into a bag (/sim/... topics)')
+    add_preset_args(p)
+    speed = p.add_mutually_exclusive_group(required=True)
+    speed.add_argument('--speed-kmh', type=float, metavar='V', help='constant speed (km/h)')
+    speed.add_argument('--speed-profile', metavar='FILE', help='CSV with columns time_s,speed_kmh')
+    p.add_argument('--duration', type=float, metavar='S', help='duration (s); default: the profile length')
+    p.add_argument('--out', required=True, metavar='BAG', help='output bag folder (must not exist)')
+    p.add_argument(
+        '--seed', type=int, default=0, help='seed of the irregularity and the sensor noise (default 0)'
+    )
+    p.add_argument('--rate', type=float, default=2000.0, help='sample rate (Hz, default 2000)')
+    p.add_argument('--block-size', type=int, default=200, help='samples per AccelBlock message (default 200)')
+    p.add_argument('--start-ns', type=int, default=0, help='stamp of the first sample (ns, default 0)')
+    p.add_argument(
+        '--storage', choices=['mcap', 'sqlite3'], default='mcap', help='bag storage (default mcap)'
+    )
+    add_json_flag(p)
+    p.set_defaults(func=run)
+
+
+@dataclass(frozen=True)
+class _Plan:
+    profile: SpeedProfile
+    duration: float
+    n_samples: int
+
+
+def _plan(args: argparse.Namespace) -> _Plan:
+    profile: SpeedProfile
+    if args.speed_kmh is not None:
+        if not args.speed_kmh >= 0:
+            msg = f'--speed-kmh {args.speed_kmh:g}: must be >= 0'
+            raise RailtwinError(msg)
+        profile = ConstantSpeed(args.speed_kmh / KMH)
+        duration = args.duration
+    else:
+        recorded: RecordedSpeed = load_speed_profile(args.speed_profile)
+        profile = recorded
+        duration = args.duration if args.duration is not None else recorded.duration
+    if duration is None or not duration > 0:
+        msg = '--duration: give a duration > 0 s'
+        raise RailtwinError(msg)
+    if not args.rate > 0 or args.block_size < 1:
+        msg = f'--rate {args.rate:g} Hz and --block-size {args.block_size} must be > 0'
+        raise RailtwinError(msg)
+    return _Plan(profile, float(duration), round(duration * args.rate))
+
+
+def _slice(block: SimBlock, i0: int, i1: int) -> SimBlock:
+    return SimBlock(
+        block.first_sample_index + i0,
+        block.sample_rate,
+        block.time[i0:i1],
+        block.distance[i0:i1],
+        block.speed[i0:i1],
+        block.outputs,
+        block.accel[i0:i1],
+    )
+
+
+def _write_chunk(bag: BagWriter, block: SimBlock, layout: Layout, args: argparse.Namespace) -> None:
+    for i0 in range(0, block.n_samples, args.block_size):
+        part = _slice(block, i0, min(i0 + args.block_size, block.n_samples))
+        stamp = sample_stamp_ns(args.start_ns, part.first_sample_index, args.rate)
+        for loc, accel in part.to_accel_blocks(layout, stamp).items():
+            bag.write_block(accel_topic('sim', loc), accel)
+    step = max(1, round(args.rate / ODOM_RATE))
+    first = block.first_sample_index
+    for j in range(-first % step, block.n_samples, step):
+        stamp = sample_stamp_ns(args.start_ns, first + j, args.rate)
+        bag.write_odom(odom_topic('sim'), OdomSample(stamp, float(block.distance[j]), float(block.speed[j])))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Simulate and write the bag; print a summary."""
+    preset = preset_from_args(args)
+    plan = _plan(args)
+    model = build_model(preset)
+    excitation = default_excitation(preset, seed=args.seed)
+    sim = Simulator(model, excitation, sample_rate=args.rate, seed=args.seed)
+    layout = load_layout()
+    chunk = max(args.block_size, round(CHUNK_S * args.rate) // args.block_size * args.block_size)
+    sumsq = np.zeros(len(sim.outputs))
+    meta = {
+        'preset': preset.name,
+        'overrides': {p.key: p.value for p in preset.params.values() if p.overridden},
+        'seed': args.seed,
+        'excitation': list(excitation.description),
+        'synthetic': True,
+    }
+    with (
+        BagWriter(args.out, storage=args.storage) as bag,
+        progress(plan.duration, desc='simulate', enabled=False if args.json else None) as bar,
+    ):
+        bag.set_metadata('railtwin.simulation', json.dumps(meta))
+        done = 0
+        while done < plan.n_samples:
+            n = min(chunk, plan.n_samples - done)
+            block = sim.step(n, plan.profile)
+            _write_chunk(bag, block, layout, args)
+            sumsq += np.sum(block.accel**2, axis=0)
+            done += n
+            bar.update(n / args.rate)
+        counts = dict(bag.counts)
+    rms = {
+        f'{loc} {axis}': float(np.sqrt(v / plan.n_samples))
+        for (loc, axis), v in zip(sim.outputs, sumsq, strict=True)
+    }
+    summary = {
+        'bag': str(args.out),
+        'preset': preset.name,
+        'duration_s': plan.n_samples / args.rate,
+        'samples': plan.n_samples,
+        'sample_rate_hz': args.rate,
+        'distance_m': sim.distance,
+        'excitation': list(excitation.description),
+        'overrides': meta['overrides'],
+        'messages': counts,
+        'rms_mps2': rms,
+    }
+    if args.json:
+        print_json(summary)
+        return 0
+    print(
+        f'wrote {args.out}: {plan.n_samples} samples at {args.rate:g} Hz, {sim.distance:.1f} m, '
+        f'{sum(counts.values())} messages'
+    )
+    print_table(['channel', 'rms (m/s^2)'], [[k, v] for k, v in rms.items()])
+    return 0

@@ -1,0 +1,309 @@
+"""Excitations: what each wheel contact sees, as displacement u_i (m, up) and velocity u_i' (m/s).
+
+Distance convention: ``s`` is the distance travelled by the car-body centre (m); contact i at
+``x_i`` (from the body centre, forward +) is over the track point ``s + x_i``, so a wheel
+``d`` metres behind another sees the same profile ``d / v`` seconds later.
+
+Components (each a frozen record, evaluated for a given model):
+
+- :class:`WheelOutOfRoundness`: radius deviation ``dr = A sin(n theta + phi)`` per wheel, with the
+  wheel angle ``theta = s / r_rolling`` (seed 000 eq. 2; order 1 is eccentricity); a larger radius
+  lifts the wheel centre, so ``u_i = dr``.
+- :class:`TrackIrregularity`: a random vertical profile realised from a spectrum
+  (:mod:`railtwin.dynamics.irregularity`), the same for the left and right wheels.
+- :class:`PeriodicFeature`: a shape repeated every ``spacing`` (ribs, rail welds, finger plates).
+- :class:`~railtwin.dynamics.beam.BeamDeflection`: deflection of the track-beam spans under the
+  moving static wheel loads (one-way coupling).
+
+For the time-domain simulator a component gives an *evaluator*: a matrix ``E`` (2 n_c, n_b) and
+basis signals ``b(t)`` (n_b, N) with ``[u; u'] = E b``, so that shared signals (one wheel angle
+for all wheels) are computed once. For the frequency domain it gives *harmonics*:
+``u_i(s) = Re sum_h U[h, i] exp(i k_h s)`` with wavenumbers k_h (rad/m); in time at speed v the
+line ``k_h`` has the frequency ``k_h v / (2 pi)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal, NamedTuple, Protocol, get_args
+
+import numpy as np
+
+from railtwin.dynamics.irregularity import RandomProfile
+from railtwin.dynamics.modal import ComplexArray
+from railtwin.dynamics.model import FloatArray, Model
+from railtwin.errors import PresetError
+
+Shape = Literal['harmonic', 'cosine_dip', 'cosine_bump']
+SHAPES: tuple[Shape, ...] = get_args(Shape)
+
+_FEATURE_GRID = 2048
+_FEATURE_HARMONICS = 512
+_FEATURE_TOL = 1e-4
+
+
+class Harmonics(NamedTuple):
+    """Steady-state lines of an excitation.
+
+    Attributes:
+        wavenumber: k_h (rad/m), shape (H,).
+        amplitude: U (m), complex, shape (H, n_contacts).
+    """
+
+    wavenumber: FloatArray
+    amplitude: ComplexArray
+
+
+class Evaluator(Protocol):
+    """A component bound to a model, producing basis signals block after block."""
+
+    @property
+    def matrix(self) -> FloatArray:
+        """The map (2 n_c, n_b) from the basis signals to the contacts' [u; u']."""
+        ...
+
+    def basis(self, distance: FloatArray, speed: FloatArray) -> FloatArray:
+        """Basis signals (n_b, N) at the car-body distances (m) and speeds (m/s)."""
+        ...
+
+    def rebind(self, model: Model, distance: float) -> Evaluator:
+        """The evaluator for a rebuilt model, carrying its state (distance: last sample, m)."""
+        ...
+
+
+class Component(Protocol):
+    """An excitation component."""
+
+    def evaluator(self, model: Model, sample_rate: float) -> Evaluator:
+        """A fresh evaluator for the model and the sample rate (Hz)."""
+        ...
+
+    def harmonics(self, model: Model) -> Harmonics:
+        """Steady-state lines for the model's contacts."""
+        ...
+
+
+@dataclass(frozen=True)
+class WheelOutOfRoundness:
+    """Out-of-roundness of wheels: ``dr = amplitude * sin(order * theta + phase)``.
+
+    Attributes:
+        order: Polygon order n (1 = eccentricity).
+        amplitude: A (m).
+        phase: phi (rad).
+        wheels: Contact indices it applies to; empty = every wheel.
+    """
+
+    order: int
+    amplitude: float
+    phase: float = 0.0
+    wheels: tuple[int, ...] = ()
+
+    def _wheels(self, model: Model) -> tuple[int, ...]:
+        n = len(model.contacts)
+        chosen = self.wheels or tuple(range(n))
+        if any(not 0 <= i < n for i in chosen):
+            msg = f'out-of-roundness: wheel index out of range 0..{n - 1}: {chosen}'
+            raise PresetError(msg)
+        return chosen
+
+    def evaluator(self, model: Model, sample_rate: float) -> Evaluator:  # noqa: ARG002  # rate-free
+        """A fresh evaluator for the model."""
+        return _OorEvaluator.make(self, model, theta0=0.0, s0=0.0)
+
+    def harmonics(self, model: Model) -> Harmonics:
+        """One line at k = n / r: ``Re(-i A exp(i phi) exp(i k s))`` on the chosen wheels."""
+        amp = np.zeros((1, len(model.contacts)), dtype=np.complex128)
+        amp[0, list(self._wheels(model))] = -1j * self.amplitude * np.exp(1j * self.phase)
+        return Harmonics(np.array([self.order / model.rolling_radius]), amp)
+
+
+@dataclass(frozen=True, eq=False)
+class _OorEvaluator:
+    matrix: FloatArray
+    component: WheelOutOfRoundness
+    radius: float
+    theta0: float
+    s0: float
+
+    @classmethod
+    def make(cls, comp: WheelOutOfRoundness, model: Model, *, theta0: float, s0: float) -> _OorEvaluator:
+        nc = len(model.contacts)
+        a, phi = comp.amplitude, comp.phase
+        matrix = np.zeros((2 * nc, 4))
+        for i in comp._wheels(model):  # noqa: SLF001  # the component's own helper
+            matrix[i, :2] = (a * math.cos(phi), a * math.sin(phi))
+            matrix[nc + i, 2:] = (a * math.cos(phi), -a * math.sin(phi))
+        return cls(matrix, comp, model.rolling_radius, theta0, s0)
+
+    def basis(self, distance: FloatArray, speed: FloatArray) -> FloatArray:
+        n = self.component.order
+        arg = n * (self.theta0 + (distance - self.s0) / self.radius)
+        s, c = np.sin(arg), np.cos(arg)
+        rate = speed * (n / self.radius)
+        return np.stack([s, c, rate * c, rate * s])
+
+    def rebind(self, model: Model, distance: float) -> Evaluator:
+        # The wheel angle is continuous across a change of rolling radius.
+        theta = self.theta0 + (distance - self.s0) / self.radius
+        return _OorEvaluator.make(self.component, model, theta0=theta, s0=distance)
+
+
+def _unique_positions(model: Model) -> tuple[FloatArray, FloatArray]:
+    """Distinct contact positions and the matrix from their [z; z'] rows to the contacts' [u; u']."""
+    xs = model.contact_x
+    unique, inverse = np.unique(xs, return_inverse=True)
+    nc, nu = len(xs), len(unique)
+    matrix = np.zeros((2 * nc, 2 * nu))
+    for i, j in enumerate(inverse):
+        matrix[i, j] = 1.0
+        matrix[nc + i, nu + j] = 1.0
+    return unique, matrix
+
+
+@dataclass(frozen=True, eq=False)
+class TrackIrregularity:
+    """A random vertical profile (the same under the left and right wheels).
+
+    Attributes:
+        profile: The realised periodic profile.
+        description: What it is (spectrum, class, band).
+    """
+
+    profile: RandomProfile
+    description: str = ''
+
+    def evaluator(self, model: Model, sample_rate: float) -> Evaluator:  # noqa: ARG002  # rate-free
+        """A fresh evaluator for the model."""
+        unique, matrix = _unique_positions(model)
+        return _ProfileEvaluator(matrix, unique, self.profile)
+
+    def harmonics(self, model: Model) -> Harmonics:
+        """Every realised harmonic, shifted to each contact position."""
+        k = self.profile.wavenumbers
+        amp = self.profile.coefficients[:, None] * np.exp(1j * np.outer(k, model.contact_x))
+        return Harmonics(k, amp)
+
+
+@dataclass(frozen=True, eq=False)
+class _ProfileEvaluator:
+    matrix: FloatArray
+    positions: FloatArray
+    profile: RandomProfile
+
+    def basis(self, distance: FloatArray, speed: FloatArray) -> FloatArray:
+        x = distance[None, :] + self.positions[:, None]
+        z, slope = self.profile(x)
+        return np.concatenate([z, slope * speed[None, :]])
+
+    def rebind(self, model: Model, distance: float) -> Evaluator:  # noqa: ARG002  # stateless
+        unique, matrix = _unique_positions(model)
+        return _ProfileEvaluator(matrix, unique, self.profile)
+
+
+@dataclass(frozen=True)
+class PeriodicFeature:
+    """A shape repeated along the track every ``spacing``.
+
+    Attributes:
+        name: Feature name (``ribs``, ``rail_joints``, ``finger_plates``...).
+        spacing: Repeat distance (m).
+        amplitude: Amplitude of the shape (m): depth of a dip, height of a bump, or the
+            amplitude of a harmonic.
+        shape: ``harmonic`` (``A sin(2 pi xi / spacing)``), ``cosine_dip``
+            (``-A/2 (1 - cos(2 pi xi / length))`` over ``0 <= xi < length``) or ``cosine_bump``.
+        length: Length of a dip or bump (m).
+        offset: Track position of the first feature (m).
+    """
+
+    name: str
+    spacing: float
+    amplitude: float
+    shape: Shape = 'harmonic'
+    length: float = 1.0
+    offset: float = 0.0
+
+    def __post_init__(self) -> None:
+        """Check the geometry once."""
+        if self.shape not in SHAPES:
+            msg = f'feature {self.name}: unknown shape {self.shape!r} (expected {", ".join(SHAPES)})'
+            raise PresetError(msg)
+        if self.shape != 'harmonic' and not 0.0 < self.length <= self.spacing:
+            msg = f'feature {self.name}: length {self.length:g} m must be in (0, spacing {self.spacing:g} m]'
+            raise PresetError(msg)
+
+    def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Profile (m) and slope (1) at track positions x (m)."""
+        xi = np.mod(x - self.offset, self.spacing)
+        if self.shape == 'harmonic':
+            k = 2.0 * math.pi / self.spacing
+            return self.amplitude * np.sin(k * xi), self.amplitude * k * np.cos(k * xi)
+        k = 2.0 * math.pi / self.length
+        inside = xi < self.length
+        sign = -1.0 if self.shape == 'cosine_dip' else 1.0
+        z = np.where(inside, sign * 0.5 * self.amplitude * (1.0 - np.cos(k * xi)), 0.0)
+        slope = np.where(inside, sign * 0.5 * self.amplitude * k * np.sin(k * xi), 0.0)
+        return z, slope
+
+    def evaluator(self, model: Model, sample_rate: float) -> Evaluator:  # noqa: ARG002  # rate-free
+        """A fresh evaluator for the model."""
+        unique, matrix = _unique_positions(model)
+        return _FeatureEvaluator(matrix, unique, self)
+
+    def harmonics(self, model: Model) -> Harmonics:
+        """Fourier lines of the shape (FFT over one spacing, up to 512 lines above 1e-4 of the largest)."""
+        grid = np.arange(_FEATURE_GRID) * (self.spacing / _FEATURE_GRID) + self.offset
+        z, _ = self.profile(grid)
+        spec = np.fft.rfft(z)[1 : _FEATURE_HARMONICS + 1] * (2.0 / _FEATURE_GRID)
+        h = np.arange(1, spec.size + 1)
+        keep = np.abs(spec) >= _FEATURE_TOL * (np.max(np.abs(spec)) or 1.0)
+        k = 2.0 * math.pi * h[keep] / self.spacing
+        # z(x) = Re sum c_h exp(i k_h (x - offset)); contact i sees x = s + x_i.
+        coef = spec[keep] * np.exp(-1j * k * self.offset)
+        amp = coef[:, None] * np.exp(1j * np.outer(k, model.contact_x))
+        return Harmonics(k, amp)
+
+
+@dataclass(frozen=True, eq=False)
+class _FeatureEvaluator:
+    matrix: FloatArray
+    positions: FloatArray
+    feature: PeriodicFeature
+
+    def basis(self, distance: FloatArray, speed: FloatArray) -> FloatArray:
+        x = distance[None, :] + self.positions[:, None]
+        z, slope = self.feature.profile(x)
+        return np.concatenate([z, slope * speed[None, :]])
+
+    def rebind(self, model: Model, distance: float) -> Evaluator:  # noqa: ARG002  # stateless
+        unique, matrix = _unique_positions(model)
+        return _FeatureEvaluator(matrix, unique, self.feature)
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """The sum of excitation components.
+
+    Attributes:
+        components: The components.
+        description: One line per component, for reports.
+    """
+
+    components: tuple[Component, ...] = ()
+    description: tuple[str, ...] = field(default=())
+
+    def harmonics(self, model: Model) -> Harmonics:
+        """All steady-state lines of all components."""
+        parts = [c.harmonics(model) for c in self.components]
+        if not parts:
+            return Harmonics(np.zeros(0), np.zeros((0, len(model.contacts)), dtype=np.complex128))
+        return Harmonics(
+            np.concatenate([p.wavenumber for p in parts]),
+            np.concatenate([p.amplitude for p in parts]),
+        )
+
+    def plus(self, *components: Component, description: Sequence[str] = ()) -> Excitation:
+        """A copy with more components."""
+        return Excitation(self.components + components, self.description + tuple(description))

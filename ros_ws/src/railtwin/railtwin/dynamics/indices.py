@@ -1,0 +1,63 @@
+"""Ride indices: RMS per channel and the Sperling index Wz.
+
+Sperling (seed 003 eq. 5, the usual weighting), f in Hz, a in cm/s^2:
+``B_h(f) = 0.737 sqrt((1.911 f^2 + (0.25 f^2)^2) / ((1 - 0.277 f^2)^2 + (1.563 f - 0.0368 f^3)^2))``
+(lateral), ``B_v(f) = B_h(f) / 1.25`` (vertical), ``Wz = (sum_i a_i^2 B(f_i)^2)^(1 / 6.67)``
+over the lines of the single-sided amplitude spectrum ``a_i = 2 |X_i| / N`` (rectangular
+window; then ``sum a_i^2 / 2`` is the mean square of the signal, whatever the leakage).
+Scale: 1 just noticeable, 2.5 pronounced, 3 strong but tolerable, 3.5 unpleasant, 4 harmful.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from railtwin.dynamics.model import FloatArray
+from railtwin.errors import RailtwinError
+
+Direction = Literal['vertical', 'lateral']
+_CM = 100.0
+_EXPONENT = 1.0 / 6.67
+
+
+def rms(samples: FloatArray, axis: int = 0) -> FloatArray:
+    """Root mean square along ``axis`` (same unit as the samples)."""
+    out: FloatArray = np.sqrt(np.mean(np.square(samples, dtype=np.float64), axis=axis))
+    return out
+
+
+def sperling_weight(f: FloatArray, direction: Direction = 'vertical') -> FloatArray:
+    """Sperling weighting B(f) (1) at frequencies f (Hz)."""
+    f = np.asarray(f, dtype=np.float64)
+    num = 1.911 * f**2 + (0.25 * f**2) ** 2
+    den = (1.0 - 0.277 * f**2) ** 2 + (1.563 * f - 0.0368 * f**3) ** 2
+    b: FloatArray = 0.737 * np.sqrt(num / den)
+    return b / 1.25 if direction == 'vertical' else b
+
+
+def sperling(
+    accel: FloatArray,
+    sample_rate: float,
+    direction: Direction = 'vertical',
+    band: tuple[float, float] = (0.5, 40.0),
+) -> float:
+    """Sperling index Wz of an acceleration record (m/s^2) sampled at ``sample_rate`` (Hz).
+
+    Args:
+        accel: Acceleration (m/s^2), 1-D.
+        sample_rate: Sampling rate (Hz).
+        direction: ``vertical`` or ``lateral`` weighting.
+        band: Frequency band of the lines used (Hz); the weighting is meant for 0.5-40 Hz.
+    """
+    x = np.asarray(accel, dtype=np.float64).ravel()
+    if x.size < 2 or not sample_rate > 0:  # noqa: PLR2004
+        msg = f'sperling: need >= 2 samples and a rate > 0 (got {x.size} samples at {sample_rate} Hz)'
+        raise RailtwinError(msg)
+    spec = np.fft.rfft(x - x.mean())
+    f = np.fft.rfftfreq(x.size, 1.0 / sample_rate)
+    amp = 2.0 * np.abs(spec) / x.size * _CM
+    keep = (f >= band[0]) & (f <= band[1])
+    total = float(np.sum((amp[keep] * sperling_weight(f[keep], direction)) ** 2))
+    return float(total**_EXPONENT)

@@ -1,0 +1,115 @@
+"""The excitation a preset's seed studies, and what-if helpers.
+
+``default_excitation`` reads the preset's ``excitation.oor.*`` (out-of-roundness on every wheel),
+``feature.<name>.*`` (periodic track features), ``irregularity.*`` (random profile) and, for
+beam presets, ``beam.deflection`` and ``beam.finger_plate.*``. Components with zero amplitude
+are left out.
+"""
+
+from __future__ import annotations
+
+from railtwin.dynamics.beam import BeamDeflection
+from railtwin.dynamics.excitation import (
+    Component,
+    Excitation,
+    PeriodicFeature,
+    TrackIrregularity,
+    WheelOutOfRoundness,
+)
+from railtwin.dynamics.irregularity import realise
+from railtwin.dynamics.params import Preset
+
+
+def default_excitation(preset: Preset, *, seed: int | None = 0) -> Excitation:
+    """What the preset's seed studies (e.g. 2 mm eccentricity for the suspended monorail).
+
+    Args:
+        preset: The effective preset.
+        seed: Seed of the random irregularity (phases).
+    """
+    parts: list[tuple[Component, str]] = []
+    amp = preset.value('excitation.oor.amplitude')
+    if amp > 0.0:
+        order = round(preset.value('excitation.oor.order'))
+        phase = preset.value('excitation.oor.phase')
+        parts.append(
+            (WheelOutOfRoundness(order, amp, phase), f'out-of-roundness order {order}, {amp * 1e3:g} mm')
+        )
+    for name, spacing in preset.track_spacings().items():
+        base = f'feature.{name}'
+        if preset.has(f'{base}.amplitude') and preset.value(f'{base}.amplitude') > 0.0:
+            feature = PeriodicFeature(
+                name,
+                spacing,
+                preset.value(f'{base}.amplitude'),
+                preset.text(f'{base}.shape'),  # type: ignore[arg-type]  # validated by choices
+                preset.value(f'{base}.length'),
+            )
+            parts.append(
+                (feature, f'{name} every {spacing:g} m ({feature.shape}, {feature.amplitude * 1e3:g} mm)')
+            )
+    if preset.has('beam.span'):
+        parts += _beam_parts(preset)
+    spectrum = preset.text('irregularity.spectrum')
+    profile = realise(
+        spectrum,  # type: ignore[arg-type]  # validated by choices
+        iso_class=preset.text('irregularity.iso_class'),
+        scale=preset.value('irregularity.scale'),
+        wavelength_min=preset.value('irregularity.wavelength_min'),
+        wavelength_max=preset.value('irregularity.wavelength_max'),
+        seed=seed,
+    )
+    if profile is not None:
+        text = (
+            f'{spectrum} irregularity ({preset.text("irregularity.iso_class")})'
+            if spectrum == 'iso8608'
+            else spectrum
+        )
+        parts.append((TrackIrregularity(profile, text), f'{text} irregularity, seed {seed}'))
+    return Excitation(tuple(p for p, _ in parts), tuple(d for _, d in parts))
+
+
+def _beam_parts(preset: Preset) -> list[tuple[Component, str]]:
+    parts: list[tuple[Component, str]] = []
+    span = preset.value('beam.span')
+    if preset.flag('beam.deflection'):
+        parts.append((BeamDeflection(), f'deflection of {span:g} m beam spans under the moving static loads'))
+    depth = preset.value('beam.finger_plate.amplitude')
+    if depth > 0.0:
+        plate = PeriodicFeature(
+            'finger_plates', span, depth, 'cosine_dip', preset.value('beam.finger_plate.length')
+        )
+        parts.append((plate, f'finger plates every {span:g} m ({depth * 1e3:g} mm dip)'))
+    return parts
+
+
+def with_absorber(
+    preset: Preset,
+    *,
+    mass_ratio: float | None = None,
+    target_hz: float | None = None,
+    frequency_hz: float | None = None,
+    damping_ratio: float | None = None,
+) -> Preset:
+    """The preset with the axle-box absorber on: Den Hartog-tuned, or explicit when a frequency is given."""
+    overrides: dict[str, float | str] = {'absorber.enabled': 1.0}
+    if mass_ratio is not None:
+        overrides['absorber.mass_ratio'] = mass_ratio
+    if target_hz is not None:
+        overrides['absorber.target_frequency'] = target_hz
+    if frequency_hz is not None:
+        overrides['absorber.tuning'] = 'explicit'
+        overrides['absorber.frequency'] = frequency_hz
+        if damping_ratio is not None:
+            overrides['absorber.damping_ratio'] = damping_ratio
+    return preset.with_overrides(overrides)
+
+
+def without_absorber(preset: Preset) -> Preset:
+    """The preset with the axle-box absorber off."""
+    return preset.with_overrides({'absorber.enabled': 0.0})
+
+
+def wheels_renewed(preset: Preset) -> Preset:
+    """The preset with new wheels: no out-of-roundness."""
+    return preset.with_overrides({'excitation.oor.amplitude': 0.0})

@@ -1,0 +1,314 @@
+"""Streaming time-domain simulation at the sensor locations (exact for the linear model).
+
+Method: the first-order system is diagonalised once (:mod:`railtwin.dynamics.modal`); each
+complex mode is discretised exactly with a first-order hold on its input
+(:mod:`railtwin.dynamics.discrete`) and run with ``scipy.signal.lfilter``, whose state carries
+across blocks. The contact inputs come from the excitation components, evaluated vectorised at
+the wheel positions of every sample; the outputs are the accelerations of the sensor points,
+``y = S q''`` with ``q'' = lower half of (A x + B w)``.
+
+Time conventions: sample ``i`` of the stream is at ``t = i / sample_rate`` (s); distance is the
+trapezoidal integral of the speed samples (m), starting at 0. The first sample starts from the
+quasi-static state under the inputs at that sample (no start-up jump). A model change between
+blocks (:meth:`Simulator.update`) keeps the physical state: displacements from the old static
+equilibrium plus the old static deflection, minus the new static deflection, and the
+velocities, mapped DOF by DOF by name (new DOFs start at rest in their new equilibrium).
+
+Sensor noise (off unless ``noise.std`` > 0 or given): white Gaussian noise of that standard
+deviation (m/s^2), independent per channel and sample, from a ``numpy.random.Generator`` seeded
+with ``seed``. The model is linear: tyre lift-off and wheel-rail loss of contact are not modelled.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from railtwin.blocks import AccelBlock
+from railtwin.dynamics.discrete import FohModes
+from railtwin.dynamics.excitation import Evaluator, Excitation
+from railtwin.dynamics.modal import ComplexArray, ModalForm, modal_form
+from railtwin.dynamics.model import FloatArray, Model
+from railtwin.dynamics.params import Preset
+from railtwin.dynamics.speed import SpeedProfile
+from railtwin.dynamics.vehicles import build_model
+from railtwin.errors import RailtwinError
+from railtwin.layout import Axis, Layout
+
+Speeds = float | FloatArray | SpeedProfile
+
+
+@dataclass(frozen=True, eq=False)
+class SimBlock:
+    """A block of simulated samples.
+
+    Attributes:
+        first_sample_index: Index of the first sample since the stream started.
+        sample_rate: Sampling rate (Hz).
+        time: Sample times (s), shape (N,).
+        distance: Car-body distance (m), shape (N,).
+        speed: Speed (m/s), shape (N,).
+        outputs: (location, axis) of every column of ``accel``.
+        accel: Acceleration along the vehicle axis (m/s^2), shape (N, n_outputs).
+    """
+
+    first_sample_index: int
+    sample_rate: float
+    time: FloatArray
+    distance: FloatArray
+    speed: FloatArray
+    outputs: tuple[tuple[str, Axis], ...]
+    accel: FloatArray
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples."""
+        return int(self.time.size)
+
+    def series(self, location: str, axis: Axis = 'z') -> FloatArray:
+        """One output (m/s^2)."""
+        try:
+            return self.accel[:, self.outputs.index((location, axis))]
+        except ValueError:
+            msg = f'simulation does not model {location} {axis}'
+            raise RailtwinError(msg) from None
+
+    def to_accel_blocks(
+        self, layout: Layout, stamp_ns: int, first_sample_index: int | None = None
+    ) -> dict[str, AccelBlock]:
+        """One AccelBlock per layout location; channels the model does not predict are unavailable.
+
+        Args:
+            layout: The sensor layout.
+            stamp_ns: Time of the first sample (ns).
+            first_sample_index: Stream index of the first sample (default: the simulator's).
+        """
+        first = self.first_sample_index if first_sample_index is None else first_sample_index
+        blocks = {}
+        for loc in layout.locations:
+            chans = layout.at(loc)
+            cols = [(c, self.outputs.index((loc, c.axis))) for c in chans if (loc, c.axis) in self.outputs]
+            samples = np.ascontiguousarray(self.accel[:, [j for _, j in cols]], dtype=np.float32)
+            blocks[loc] = AccelBlock(
+                stamp_ns=stamp_ns,
+                location=loc,
+                sample_rate=self.sample_rate,
+                first_sample_index=first,
+                channels=tuple(c.number for c, _ in cols),
+                axes=tuple(c.axis for c, _ in cols),
+                samples=samples.reshape(self.n_samples, len(cols)),
+                unavailable_channels=tuple(c.number for c in chans if (loc, c.axis) not in self.outputs),
+            )
+        return blocks
+
+
+@dataclass(frozen=True, eq=False)
+class _Bound:
+    """A model with its diagonal form and output matrices, bound to evaluators."""
+
+    model: Model
+    form: ModalForm
+    foh: FohModes
+    evaluators: tuple[Evaluator, ...]
+    G: tuple[ComplexArray, ...]
+    D: tuple[FloatArray, ...]
+    Y: ComplexArray
+    static: FloatArray
+
+    @classmethod
+    def of(cls, model: Model, evaluators: tuple[Evaluator, ...], h: float) -> _Bound:
+        form = modal_form(model)
+        n = len(model.dofs)
+        S = model.output_matrix()
+        Y = np.asarray(S @ ((form.V * (form.lam * form.weight))[n:, :]), dtype=np.complex128)
+        D_all = S @ form.B[n:, :]
+        WB = form.W @ form.B
+        return cls(
+            model=model,
+            form=form,
+            foh=FohModes.of(form.lam, h),
+            evaluators=evaluators,
+            G=tuple(WB @ e.matrix for e in evaluators),
+            D=tuple(D_all @ e.matrix for e in evaluators),
+            Y=Y,
+            static=np.linalg.solve(model.K, model.gravity_load()),
+        )
+
+    def modal_input(self, basis: list[FloatArray]) -> ComplexArray:
+        m = self.form.lam.size
+        r = np.zeros((m, basis[0].shape[1] if basis else 0), dtype=np.complex128)
+        for g, b in zip(self.G, basis, strict=True):
+            r += g @ b
+        return r
+
+    def quasi_static(self, basis: list[FloatArray]) -> ComplexArray:
+        """Modal state of the static response to the inputs of the first sample."""
+        n, nc = len(self.model.dofs), len(self.model.contacts)
+        w = np.zeros(2 * nc)
+        for e, b in zip(self.evaluators, basis, strict=True):
+            w += e.matrix @ b[:, 0]
+        q = np.linalg.solve(self.model.K, self.model.Kw @ w[:nc])
+        return self.form.project(np.concatenate([q, np.zeros(n)]))
+
+
+class Simulator:
+    """Time-domain simulator streaming blocks at the sensor locations.
+
+    Args:
+        model: The linear model.
+        excitation: What the wheels see.
+        sample_rate: Output sampling rate (Hz).
+        seed: Seed of the sensor-noise generator.
+        noise_std: Sensor-noise standard deviation (m/s^2); default: the preset's ``noise.std``.
+    """
+
+    def __init__(
+        self,
+        model: Model,
+        excitation: Excitation,
+        *,
+        sample_rate: float = 2000.0,
+        seed: int | None = None,
+        noise_std: float | None = None,
+    ) -> None:
+        if not sample_rate > 0:
+            msg = f'simulator: sample rate {sample_rate} Hz must be > 0'
+            raise RailtwinError(msg)
+        self.sample_rate = float(sample_rate)
+        self._h = 1.0 / self.sample_rate
+        self._rng = np.random.default_rng(seed)
+        self._noise = noise_std
+        self._excitation = excitation
+        evaluators = tuple(c.evaluator(model, self.sample_rate) for c in excitation.components)
+        self._bound = _Bound.of(model, evaluators, self._h)
+        self._index = 0
+        self._distance = 0.0
+        self._speed = 0.0
+        self._eta: ComplexArray | None = None
+        self._r_last: ComplexArray = np.zeros(0, dtype=np.complex128)
+        self._b_last: list[FloatArray] = []
+
+    @property
+    def model(self) -> Model:
+        """The current model."""
+        return self._bound.model
+
+    @property
+    def next_index(self) -> int:
+        """Stream index of the next sample."""
+        return self._index
+
+    @property
+    def distance(self) -> float:
+        """Distance of the last sample (m)."""
+        return self._distance
+
+    @property
+    def outputs(self) -> tuple[tuple[str, Axis], ...]:
+        """(location, axis) of the output columns."""
+        return tuple((o.location, o.axis) for o in self.model.outputs)
+
+    def step(self, n_samples: int, speeds: Speeds) -> SimBlock:
+        """Simulate the next ``n_samples`` samples.
+
+        Args:
+            n_samples: Block length (samples), >= 1.
+            speeds: Speed per sample (m/s, shape (n_samples,)), a constant (m/s), or a speed
+                profile evaluated at the sample times.
+        """
+        if n_samples < 1:
+            msg = f'simulator: block of {n_samples} samples; need >= 1'
+            raise RailtwinError(msg)
+        t = (self._index + np.arange(n_samples)) * self._h
+        v = self._speeds(speeds, t)
+        first = self._eta is None
+        prev_v = v[0] if first else self._speed
+        inc = (np.concatenate([[prev_v], v[:-1]]) + v) * (0.5 * self._h)
+        if first:
+            inc[0] = 0.0
+        s = np.cumsum(np.concatenate([[self._distance], inc]))[1:]
+        bound = self._bound
+        basis = [e.basis(s, v) for e in bound.evaluators]
+        r = (
+            bound.modal_input(basis)
+            if basis
+            else np.zeros((bound.form.lam.size, n_samples), dtype=np.complex128)
+        )
+        eta = np.empty_like(r)
+        if self._eta is None:
+            eta0 = bound.quasi_static(basis) if basis else np.zeros(bound.form.lam.size, dtype=np.complex128)
+            eta[:, 0] = eta0
+            if n_samples > 1:
+                eta[:, 1:] = bound.foh.run(r[:, 1:], eta0, r[:, 0])
+        else:
+            eta = bound.foh.run(r, self._eta, self._r_last)
+        y = np.real(bound.Y @ eta)
+        for d, b in zip(bound.D, basis, strict=True):
+            y += d @ b
+        std = self._noise_std()
+        if std > 0.0:
+            y += std * self._rng.standard_normal(y.shape)
+        block = SimBlock(self._index, self.sample_rate, t, s, v, self.outputs, np.ascontiguousarray(y.T))
+        self._eta, self._r_last = eta[:, -1].copy(), r[:, -1].copy()
+        self._b_last = [b[:, -1:].copy() for b in basis]
+        self._index += n_samples
+        self._distance, self._speed = float(s[-1]), float(v[-1])
+        return block
+
+    def update(self, preset_or_model: Preset | Model, excitation: Excitation | None = None) -> None:
+        """Apply new parameters (and optionally a new excitation) between blocks, keeping the state."""
+        model = preset_or_model if isinstance(preset_or_model, Model) else build_model(preset_or_model)
+        old = self._bound
+        if excitation is None:
+            evaluators = tuple(e.rebind(model, self._distance) for e in old.evaluators)
+        else:
+            self._excitation = excitation
+            evaluators = tuple(c.evaluator(model, self.sample_rate) for c in excitation.components)
+        new = _Bound.of(model, evaluators, self._h)
+        self._bound = new
+        if self._eta is None:
+            return
+        x_old = old.form.reconstruct(self._eta)
+        n_old, n_new = len(old.model.dofs), len(model.dofs)
+        x_new = np.zeros(2 * n_new)
+        for j, name in enumerate(model.dof_names):
+            if name in old.model.dof_names:
+                i = old.model.dof_names.index(name)
+                x_new[j] = x_old[i] + old.static[i] - new.static[j]
+                x_new[n_new + j] = x_old[n_old + i]
+        b_last = []
+        here = (np.array([self._distance]), np.array([self._speed]))
+        for k, e in enumerate(evaluators):
+            b_old = self._b_last[k] if excitation is None and k < len(self._b_last) else None
+            if b_old is not None and b_old.shape[0] == e.matrix.shape[1]:
+                b_last.append(b_old)
+            else:
+                b_last.append(e.basis(*here))
+        self._b_last = b_last
+        self._eta = new.form.project(x_new)
+        self._r_last = (
+            new.modal_input(b_last)[:, 0] if b_last else np.zeros(new.form.lam.size, dtype=np.complex128)
+        )
+
+    def _noise_std(self) -> float:
+        if self._noise is not None:
+            return self._noise
+        preset = self.model.preset
+        return preset.value('noise.std') if preset.has('noise.std') else 0.0
+
+    def _speeds(self, speeds: Speeds, t: FloatArray) -> FloatArray:
+        if isinstance(speeds, int | float):
+            v: npt.NDArray[np.float64] = np.full(t.size, float(speeds))
+        elif isinstance(speeds, np.ndarray):
+            v = np.asarray(speeds, dtype=np.float64)
+        else:
+            v = np.asarray(speeds.speed_at(t), dtype=np.float64)
+        if v.shape != t.shape:
+            msg = f'simulator: {v.size} speeds for a block of {t.size} samples'
+            raise RailtwinError(msg)
+        if not np.all(np.isfinite(v)) or np.any(v < 0.0):
+            msg = 'simulator: speeds must be finite and >= 0 m/s'
+            raise RailtwinError(msg)
+        return v

@@ -1,0 +1,382 @@
+"""Model builders of the three vehicle presets (vertical models), and ``build_model``.
+
+Common layout of the car: bogie 1 leads at ``x = +d/2``, bogie 2 trails at ``x = -d/2`` (d the
+bogie distance); axle 1 of a bogie leads at ``x_bogie + b/2``, axle 2 trails at ``x_bogie - b/2``
+(b the wheel base). Two wheels (left, right) sit side by side at each axle position.
+
+Sensor points (layout locations, vertical channels only):
+
+- ``bogieN/axleK``: the wheelset (axle box) where the vehicle has one (slab track: the axle
+  boxes follow the wheelset vertically); for the tyred monorails the bogie frame above the
+  axle (the tyre is the only spring between axle and track, the axle has no DOF of its own).
+- ``bogieN/frame``: the bogie frame centre.
+- ``bogieN/air_spring_left|right``: the bogie frame at the secondary-spring seat (the seat on
+  the frame side; the spring is above the bogie centre longitudinally, and roll is not
+  modelled, so left and right read the same vertical motion).
+- ``floor/mid|front|rear``: the car body at x = 0 and ``+-sensors.floor_offset``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import NamedTuple
+
+from railtwin.dynamics.model import (
+    G0,
+    GROUND,
+    Contact,
+    Dof,
+    Model,
+    OutputPoint,
+    Point,
+    Spring,
+    assemble,
+    body_point,
+)
+from railtwin.dynamics.params import Preset
+from railtwin.dynamics.track import BeamSpan, hertz_coefficient, hertz_stiffness, winkler_track
+from railtwin.errors import PresetError
+from railtwin.layout import load_layout
+
+BOGIES = (1, 2)
+AXLES = (1, 2)
+SIDES = ('L', 'R')
+
+SensorMap = dict[str, tuple[Point, str]]
+
+
+def _bogie_x(preset: Preset, bogie: int) -> float:
+    half = preset.value('bogie.distance') / 2.0
+    return half if bogie == 1 else -half
+
+
+def _axle_dx(preset: Preset, axle: int) -> float:
+    half = preset.value('bogie.wheel_base') / 2.0
+    return half if axle == 1 else -half
+
+
+def _rigid_dofs(preset: Preset) -> list[Dof]:
+    dofs = [
+        Dof('carbody.z', 'carbody', 'z', 'carbody_bounce', preset.value('carbody.mass')),
+        Dof('carbody.pitch', 'carbody', 'pitch', 'carbody_pitch', preset.value('carbody.pitch_inertia')),
+    ]
+    for j in BOGIES:
+        dofs.append(Dof(f'bogie{j}.z', f'bogie{j}', 'z', 'bogie_bounce', preset.value('bogie.mass')))
+        dofs.append(
+            Dof(f'bogie{j}.pitch', f'bogie{j}', 'pitch', 'bogie_pitch', preset.value('bogie.pitch_inertia'))
+        )
+    return dofs
+
+
+def _secondary(preset: Preset) -> list[Spring]:
+    """Two secondary springs per bogie, between the body above the bogie centre and the frame."""
+    k, c = preset.value('secondary.stiffness'), preset.value('secondary.damping')
+    return [
+        Spring(
+            f'secondary{j}{side}',
+            body_point('carbody', _bogie_x(preset, j)),
+            body_point(f'bogie{j}', 0.0),
+            k,
+            c,
+        )
+        for j in BOGIES
+        for side in SIDES
+    ]
+
+
+def _sensors(preset: Preset, axle_point: Callable[[int, int], Point], axle_text: str) -> SensorMap:
+    floor = preset.value('sensors.floor_offset')
+    sensors: SensorMap = {
+        'floor/mid': (body_point('carbody', 0.0), 'car body at x = 0'),
+        'floor/front': (body_point('carbody', floor), f'car body at x = +{floor:g} m'),
+        'floor/rear': (body_point('carbody', -floor), f'car body at x = -{floor:g} m'),
+    }
+    for j in BOGIES:
+        sensors[f'bogie{j}/frame'] = (body_point(f'bogie{j}', 0.0), 'bogie frame centre')
+        for side in ('left', 'right'):
+            sensors[f'bogie{j}/air_spring_{side}'] = (
+                body_point(f'bogie{j}', 0.0),
+                'bogie frame at the secondary-spring seat (roll not modelled)',
+            )
+        for k in AXLES:
+            sensors[f'bogie{j}/axle{k}'] = (axle_point(j, k), axle_text)
+    return sensors
+
+
+def _outputs(sensors: SensorMap) -> tuple[OutputPoint, ...]:
+    """Vertical outputs at the layout locations the model knows; the rest is not modelled."""
+    layout = load_layout()
+    outputs = []
+    for loc in layout.locations:
+        if loc in sensors and layout.find(loc, 'z') is not None:
+            point, text = sensors[loc]
+            outputs.append(OutputPoint(loc, 'z', point, text))
+    return tuple(outputs)
+
+
+def _static_wheel_load(dofs: list[Dof], n_wheels: int) -> float:
+    return sum(d.inertia for d in dofs if d.axis == 'z') * G0 / n_wheels
+
+
+def build_suspended(preset: Preset) -> Model:
+    """Suspended monorail (seed 000): body and two bogies on solid-rubber driving tyres."""
+    dofs = _rigid_dofs(preset)
+    k_t, c_t = preset.value('tyre.stiffness'), preset.value('tyre.damping')
+    load = _static_wheel_load(dofs, 8)
+    contacts = tuple(
+        Contact(
+            f'bogie{j}.wheel{k}{side}',
+            body_point(f'bogie{j}', _axle_dx(preset, k)),
+            GROUND,
+            k_t,
+            c_t,
+            _bogie_x(preset, j) + _axle_dx(preset, k),
+            0.0,
+            load,
+        )
+        for j in BOGIES
+        for k in AXLES
+        for side in SIDES
+    )
+    sensors = _sensors(
+        preset,
+        lambda j, k: body_point(f'bogie{j}', _axle_dx(preset, k)),
+        'bogie frame above the driving-wheel axle (the tyre is the primary suspension)',
+    )
+    return _finish(
+        preset,
+        dofs,
+        _secondary(preset),
+        contacts,
+        sensors=sensors,
+        rolling_radius=tyre_rolling_radius(preset),
+    )
+
+
+def tyre_rolling_radius(preset: Preset) -> float:
+    """R - Fz / k_tyre with Fz = axle load * g0 / 2 (the suspended-monorail convention, seed 000)."""
+    fz = preset.value('wheel.axle_load') * G0 / 2.0
+    return _checked_radius(preset, fz / preset.value('tyre.stiffness'))
+
+
+def _checked_radius(preset: Preset, compression: float) -> float:
+    radius = preset.value('wheel.radius')
+    if compression >= radius:
+        msg = f'preset {preset.name}: tyre compression {compression:.4g} m exceeds wheel.radius {radius:g} m'
+        raise PresetError(msg)
+    return radius - compression
+
+
+def build_straddle(preset: Preset) -> Model:
+    """Straddle monorail (seed 002): body and two bogies on running tyres, beam deflection input."""
+    dofs = _rigid_dofs(preset)
+    k_t, c_t = preset.value('tyre.stiffness'), preset.value('tyre.damping')
+    load = _static_wheel_load(dofs, 8)
+    contacts = tuple(
+        Contact(
+            f'bogie{j}.tyre{k}{side}',
+            body_point(f'bogie{j}', _axle_dx(preset, k)),
+            GROUND,
+            k_t,
+            c_t,
+            _bogie_x(preset, j) + _axle_dx(preset, k),
+            0.0,
+            load,
+        )
+        for j in BOGIES
+        for k in AXLES
+        for side in SIDES
+    )
+    sensors = _sensors(
+        preset,
+        lambda j, k: body_point(f'bogie{j}', _axle_dx(preset, k)),
+        'bogie frame above the running-wheel axle',
+    )
+    width, height = preset.value('beam.width'), preset.value('beam.height')
+    beam = BeamSpan(
+        span=preset.value('beam.span'),
+        bending_stiffness=preset.value('beam.youngs_modulus') * width * height**3 / 12.0,
+        mass_per_length=preset.value('beam.density') * width * height,
+        damping_ratio=preset.value('beam.damping_ratio'),
+        n_modes=round(preset.value('beam.modes')),
+    )
+    radius = _checked_radius(preset, load / k_t)
+    return _finish(
+        preset, dofs, _secondary(preset), contacts, sensors=sensors, rolling_radius=radius, beam=beam
+    )
+
+
+def build_slab_track(preset: Preset) -> Model:
+    """High-speed trailer car (seed 001) on a flexible slab track, with optional axle-box absorbers."""
+    dofs = _rigid_dofs(preset)
+    radius = preset.value('wheel.radius')
+    rail = winkler_track(
+        youngs_modulus=preset.value('rail.youngs_modulus'),
+        second_moment=preset.value('rail.second_moment'),
+        mass_per_length=preset.value('rail.mass_per_length'),
+        pad_stiffness=preset.value('fastener.stiffness'),
+        pad_damping=preset.value('fastener.damping'),
+        spacing=preset.value('fastener.spacing'),
+    )
+    unsprung = preset.value('wheelset.mass') + 2.0 * preset.value('axle_box.mass')
+    springs = _secondary(preset)
+    wheelsets = [(j, k, 2 * (j - 1) + k) for j in BOGIES for k in AXLES]
+    absorber = absorber_design(preset, unsprung / 2.0 + rail.mass)
+    for j, k, w in wheelsets:
+        dofs.append(Dof(f'wheelset{w}.z', f'wheelset{w}', 'z', 'wheelset_bounce', unsprung))
+        dofs.append(Dof(f'track{w}.z', f'track{w}', 'z', 'track', 2.0 * rail.mass))
+        frame = body_point(f'bogie{j}', _axle_dx(preset, k))
+        ws = {f'wheelset{w}.z': 1.0}
+        for side in SIDES:
+            springs.append(
+                Spring(
+                    f'primary{w}{side}',
+                    frame,
+                    ws,
+                    preset.value('primary.stiffness'),
+                    preset.value('primary.damping'),
+                )
+            )
+        springs.append(
+            Spring(f'fasteners{w}', {f'track{w}.z': 1.0}, GROUND, 2.0 * rail.stiffness, 2.0 * rail.damping)
+        )
+        if absorber is not None:
+            # The two absorbers of a wheelset's axle boxes move alike: one body of twice the size.
+            dofs.append(Dof(f'absorber{w}.z', f'absorber{w}', 'z', 'absorber', 2.0 * absorber.mass))
+            springs.append(
+                Spring(
+                    f'absorber{w}',
+                    ws,
+                    {f'absorber{w}.z': 1.0},
+                    2.0 * absorber.stiffness,
+                    2.0 * absorber.damping,
+                )
+            )
+    load = _static_wheel_load([d for d in dofs if d.group != 'track'], 8)
+    hertz_g = hertz_coefficient(preset.value('contact.hertz_coefficient'), radius)
+    k_h = hertz_stiffness(hertz_g, load)
+    contacts = tuple(
+        Contact(
+            f'wheelset{w}.wheel{side}',
+            {f'wheelset{w}.z': 1.0},
+            {f'track{w}.z': 1.0},
+            k_h,
+            0.0,
+            _bogie_x(preset, j) + _axle_dx(preset, k),
+            0.0,
+            load,
+        )
+        for j, k, w in wheelsets
+        for side in SIDES
+    )
+    sensors = _sensors(
+        preset,
+        lambda j, k: {f'wheelset{2 * (j - 1) + k}.z': 1.0},
+        'axle box (follows the wheelset vertically)',
+    )
+    notes = (
+        (
+            f'track under one wheel: K = {rail.stiffness:.4g} N/m, m_eff = {rail.mass:.4g} kg, '
+            f'beta = {rail.beta:.4g} 1/m; Hertz k_H = {k_h:.4g} N/m at P0 = {load:.4g} N'
+        ),
+    )
+    rolling = _checked_radius(preset, hertz_g * load ** (2.0 / 3.0))
+    return _finish(preset, dofs, springs, contacts, sensors=sensors, rolling_radius=rolling, notes=notes)
+
+
+class AbsorberDesign(NamedTuple):
+    """Absorber of one axle box.
+
+    Attributes:
+        mass: Absorber mass (kg).
+        stiffness: Absorber stiffness (N/m).
+        damping: Absorber damping (N s/m).
+        frequency: Absorber natural frequency sqrt(k/m)/(2 pi) (Hz).
+    """
+
+    mass: float
+    stiffness: float
+    damping: float
+    frequency: float
+
+
+def absorber_design(preset: Preset, modal_mass: float) -> AbsorberDesign | None:
+    """The axle-box absorber of the preset, or None when it is off.
+
+    Args:
+        preset: Preset with the ``absorber.*`` parameters.
+        modal_mass: M_TW, the P2 modal mass per axle box (kg): half the wheelset's unsprung
+            mass plus the effective mass of one rail.
+
+    Den Hartog tuning to a main mode of frequency f_t: ``f_a = f_t / (1 + mu)``,
+    ``zeta = sqrt(3 mu / (8 (1 + mu)^3))``; then ``k = m (2 pi f_a)^2``, ``c = 2 zeta m 2 pi f_a``.
+    """
+    if not preset.flag('absorber.enabled'):
+        return None
+    mu = preset.value('absorber.mass_ratio')
+    if mu <= 0.0:
+        msg = f'preset {preset.name}: absorber.mass_ratio must be > 0 when the absorber is enabled'
+        raise PresetError(msg)
+    mass = mu * modal_mass
+    if preset.text('absorber.tuning') == 'den_hartog':
+        freq = preset.value('absorber.target_frequency') / (1.0 + mu)
+        zeta = math.sqrt(3.0 * mu / (8.0 * (1.0 + mu) ** 3))
+    else:
+        freq = preset.value('absorber.frequency')
+        zeta = preset.value('absorber.damping_ratio')
+    omega = 2.0 * math.pi * freq
+    return AbsorberDesign(mass, mass * omega**2, 2.0 * zeta * mass * omega, freq)
+
+
+def _finish(
+    preset: Preset,
+    dofs: list[Dof],
+    springs: list[Spring],
+    contacts: tuple[Contact, ...],
+    *,
+    sensors: SensorMap,
+    rolling_radius: float,
+    beam: BeamSpan | None = None,
+    notes: tuple[str, ...] = (),
+) -> Model:
+    dof_t, spring_t = tuple(dofs), tuple(springs)
+    M, C, K, Kw, Cw = assemble(dof_t, spring_t, contacts)
+    return Model(
+        name=preset.name,
+        preset=preset,
+        dofs=dof_t,
+        springs=spring_t,
+        contacts=contacts,
+        outputs=_outputs(sensors),
+        M=M,
+        C=C,
+        K=K,
+        Kw=Kw,
+        Cw=Cw,
+        rolling_radius=rolling_radius,
+        beam=beam,
+        notes=notes,
+    )
+
+
+BUILDERS: dict[str, Callable[[Preset], Model]] = {
+    'suspended_monorail': build_suspended,
+    'high_speed_slab_track': build_slab_track,
+    'straddle_monorail': build_straddle,
+}
+
+
+def build_model(preset: Preset) -> Model:
+    """Assemble the linear model of a preset (its ``model`` names the builder)."""
+    try:
+        builder = BUILDERS[preset.model]
+    except KeyError:
+        msg = f'preset {preset.name}: unknown model {preset.model!r} (known: {", ".join(BUILDERS)})'
+        raise PresetError(msg) from None
+    return builder(preset)
+
+
+def rolling_radius(preset: Preset) -> float:
+    """Rolling radius under the static load (m)."""
+    return build_model(preset).rolling_radius

@@ -1,0 +1,157 @@
+"""Streaming simulator: agrees with the frequency domain, independent of block size, keeps state."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from railtwin.dynamics import (
+    PeriodicFeature,
+    RampSpeed,
+    Simulator,
+    WheelOutOfRoundness,
+    build_model,
+    default_excitation,
+    load_preset,
+)
+from railtwin.dynamics.excitation import Excitation
+from railtwin.dynamics.freq import line_response
+from railtwin.errors import RailtwinError
+from railtwin.layout import load_layout
+
+KMH = 1 / 3.6
+
+
+def _suspended() -> tuple[Simulator, object]:
+    preset = load_preset('suspended_monorail')
+    model = build_model(preset)
+    return Simulator(model, default_excitation(preset)), model
+
+
+def test_time_domain_matches_frequency_domain_at_steady_state() -> None:
+    preset = load_preset('suspended_monorail')
+    model = build_model(preset)
+    excitation = default_excitation(preset)
+    v = 20 * KMH
+    block = Simulator(model, excitation).step(30000, v)  # 15 s; transients decay within ~1 s
+    lines = excitation.harmonics(model)
+    for location in ('floor/mid', 'bogie1/frame'):
+        point = next(o.point for o in model.outputs if o.location == location)
+        amp = line_response(model, lines, np.array([v]), model.vector(point))[0, 0]
+        expected = np.real(amp * np.exp(1j * lines.wavenumber[0] * block.distance))
+        tail = slice(20000, None)
+        error = np.max(np.abs(block.series(location)[tail] - expected[tail]))
+        # The first-order hold is exact for inputs linear between samples; a sinusoid of
+        # omega h = 0.01 deviates from its chords by O((omega h)^2) = 1e-4 relative.
+        assert error < 1e-3 * np.max(np.abs(expected))
+
+
+def test_block_size_does_not_change_the_samples() -> None:
+    sim_one, _ = _suspended()
+    whole = sim_one.step(6000, 25 * KMH).accel
+    sim_many, _ = _suspended()
+    parts = [sim_many.step(n, 25 * KMH).accel for n in (1, 999, 2000, 3000)]
+    stitched = np.concatenate(parts)
+    np.testing.assert_allclose(stitched, whole, rtol=0, atol=1e-12 * np.max(np.abs(whole)))
+
+
+def test_distance_is_the_integral_of_the_speed_profile() -> None:
+    sim, _ = _suspended()
+    ramp = RampSpeed(v0=0.0, v1=10.0, t0=0.0, t1=4.0)
+    first = sim.step(3000, ramp)
+    second = sim.step(5000, ramp)
+    assert second.first_sample_index == 3000
+    assert second.time[0] == pytest.approx(1.5)
+    # s(t) = 0.5 * (10 / 4) t^2 on the ramp (the trapezoid rule is exact on a ramp).
+    t_last = second.time[-1]
+    assert second.distance[-1] == pytest.approx(1.25 * t_last**2, rel=1e-9)
+    assert first.speed[-1] == pytest.approx(10.0 * (2999 / 2000) / 4.0)
+
+
+def test_rejects_bad_speeds_and_block_sizes() -> None:
+    sim, _ = _suspended()
+    with pytest.raises(RailtwinError, match='speeds must be finite and >= 0'):
+        sim.step(10, np.full(10, -1.0))
+    with pytest.raises(RailtwinError, match='3 speeds for a block of 10 samples'):
+        sim.step(10, np.ones(3))
+    with pytest.raises(RailtwinError, match='need >= 1'):
+        sim.step(0, 1.0)
+
+
+def test_update_with_the_same_parameters_continues_seamlessly() -> None:
+    preset = load_preset('suspended_monorail')
+    reference, _ = _suspended()
+    whole = reference.step(4000, 20 * KMH).accel
+    sim, _ = _suspended()
+    head = sim.step(2000, 20 * KMH).accel
+    sim.update(preset)
+    tail = sim.step(2000, 20 * KMH).accel
+    np.testing.assert_allclose(np.concatenate([head, tail]), whole, atol=1e-9 * np.max(np.abs(whole)))
+
+
+def test_update_of_the_secondary_stiffness_moves_to_the_new_steady_state() -> None:
+    sim, _ = _suspended()
+    sim.step(20000, 20 * KMH)
+    soft = load_preset('suspended_monorail', ['secondary.stiffness=0.3e6'])
+    sim.update(soft)
+    after = sim.step(20000, 20 * KMH).series('floor/mid')
+    fresh = Simulator(build_model(soft), default_excitation(soft)).step(40000, 20 * KMH).series('floor/mid')
+    # Ten seconds later both runs are in the same steady state.
+    np.testing.assert_allclose(after[-4000:], fresh[-4000:], atol=1e-6 * np.max(np.abs(fresh)))
+
+
+def test_wheel_behind_sees_the_same_profile_later() -> None:
+    model = build_model(load_preset('suspended_monorail'))
+    dip = PeriodicFeature('weld', spacing=50.0, amplitude=1e-3, shape='cosine_dip', length=1.0, offset=10.0)
+    evaluator = dip.evaluator(model, 2000.0)
+    v = 5.0
+    s = np.arange(4000) * (v / 2000.0)
+    u = evaluator.matrix @ evaluator.basis(s, np.full(s.size, v))
+    lead, trail = 0, 2  # axle 1 and axle 2 of the first bogie, a wheel base (1.5 m) apart
+    assert model.contacts[lead].x - model.contacts[trail].x == pytest.approx(1.5)
+    lag = round(1.5 / v * 2000)
+    assert np.min(u[lead]) == pytest.approx(-1e-3, rel=1e-3)
+    np.testing.assert_allclose(u[trail, lag:], u[lead, :-lag], atol=1e-12)
+
+
+def test_out_of_roundness_on_one_wheel_only() -> None:
+    model = build_model(load_preset('suspended_monorail'))
+    lead = WheelOutOfRoundness(1, 1e-3, 0.0, wheels=(0,))
+    harmonics = Excitation((lead,)).harmonics(model)
+    assert np.count_nonzero(harmonics.amplitude) == 1
+
+
+def test_accel_blocks_carry_only_modelled_channels() -> None:
+    sim, _ = _suspended()
+    block = sim.step(200, 20 * KMH)
+    layout = load_layout()
+    blocks = block.to_accel_blocks(layout, stamp_ns=5_000_000_000)
+    assert list(blocks) == list(layout.locations)
+    floor = blocks['floor/mid']
+    assert floor.channels == (33,)
+    assert floor.axes == ('z',)
+    assert floor.unavailable_channels == (31, 32)
+    assert floor.samples.dtype == np.float32
+    assert floor.samples.shape == (200, 1)
+    assert floor.first_sample_index == 0
+    np.testing.assert_allclose(floor.samples[:, 0], block.series('floor/mid'), rtol=1e-6)
+    assert blocks['bogie2/air_spring_right'].channels == (30,)
+
+
+def test_sensor_noise_is_seeded_and_has_the_given_std() -> None:
+    preset = load_preset('suspended_monorail', ['noise.std=0.05'])
+    model = build_model(preset)
+    runs = [Simulator(model, Excitation(), seed=seed).step(20000, 10.0).accel for seed in (1, 1, 2)]
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert not np.array_equal(runs[0], runs[2])
+    assert np.std(runs[0]) == pytest.approx(0.05, rel=0.02)
+    quiet = Simulator(model, Excitation(), noise_std=0.0).step(100, 10.0).accel
+    assert np.all(quiet == 0.0)
+
+
+def test_first_sample_starts_from_the_quasi_static_state() -> None:
+    # A phase of pi/2 puts the eccentric wheel at its largest radius at the start: no start-up jump.
+    preset = load_preset('suspended_monorail', [f'excitation.oor.phase={math.pi / 2}'])
+    block = Simulator(build_model(preset), default_excitation(preset)).step(2, 0.0)
+    assert np.all(np.abs(block.accel) < 1e-9)
