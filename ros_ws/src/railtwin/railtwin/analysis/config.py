@@ -21,6 +21,9 @@ from railtwin.errors import RailtwinError
 WindowType = Literal['hann', 'hamming', 'blackman', 'blackmanharris', 'flattop', 'boxcar']
 WINDOW_TYPES: tuple[WindowType, ...] = get_args(WindowType)
 
+Place = Literal['axle box', 'bogie', 'floor']
+PLACES: tuple[Place, ...] = get_args(Place)
+
 #: The seed track spacings (m): box-beam ribs (seed 000), PC beams joined by finger plates
 #: (seed 002), sleepers (a usual ballasted-track spacing, assumption), welded rail joints
 #: (seed 001).
@@ -49,6 +52,8 @@ class BandConfig:
         overlap: Welch segment overlap (fraction, 0 <= overlap < 1).
         update_s: A new spectrum every ``update_s`` seconds of data (s).
         min_evidence_windows: Windows of this band a finding needs before it can be raised.
+        places: Kinds of location analysed in this band (``axle box``, ``bogie``, ``floor``);
+            None: every location.
     """
 
     name: str
@@ -59,6 +64,7 @@ class BandConfig:
     overlap: float = 0.5
     update_s: float = 1.0
     min_evidence_windows: int = 3
+    places: tuple[Place, ...] | None = None
 
     def check(self, sample_rate: float) -> None:
         """Raise AnalysisConfigError when the band does not fit the sampling rate (Hz)."""
@@ -81,6 +87,9 @@ class BandConfig:
         if not 0 < self.update_s <= self.window_s:
             msg = f'{where}: need 0 < update_s <= window_s, got {self.update_s=}'
             raise AnalysisConfigError(msg)
+        if self.places is not None and not set(self.places) <= set(PLACES):
+            msg = f'{where}: unknown place(s) in {self.places} (expected {", ".join(PLACES)})'
+            raise AnalysisConfigError(msg)
         if self.min_evidence_windows < 1:
             msg = f'{where}: min_evidence_windows {self.min_evidence_windows} must be >= 1'
             raise AnalysisConfigError(msg)
@@ -94,9 +103,19 @@ class BandConfig:
 #: log-parabola interpolation of a Hann peak is then good to about 0.01 delta_f, i.e.
 #: 0.15 % at 1.7 Hz (the 10 km/h line of seed 000).
 LOW_BAND = BandConfig('low', 0.5, 20.0, window_s=4.0, segment_s=2.0, overlap=0.5, update_s=1.0)
-#: The P2 band (20-100 Hz): short windows so that a 40 Hz line is seen within 1 s.
+#: The P2 band (20-100 Hz): short windows so that a 40 Hz line is seen within 1 s; at the
+#: axle boxes only, where the P2 resonance of the unsprung mass shows (and to keep the cost
+#: of four updates a second low).
 HIGH_BAND = BandConfig(
-    'high', 20.0, 100.0, window_s=1.0, segment_s=0.5, overlap=0.5, update_s=0.25, min_evidence_windows=3
+    'high',
+    20.0,
+    100.0,
+    window_s=1.0,
+    segment_s=0.5,
+    overlap=0.5,
+    update_s=0.25,
+    min_evidence_windows=3,
+    places=('axle box',),
 )
 
 

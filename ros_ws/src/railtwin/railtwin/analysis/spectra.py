@@ -39,6 +39,37 @@ def window_values(kind: WindowType, n: int) -> F32:
     return np.asarray(scipy.signal.get_window(kind, n, fftbins=True), dtype=np.float32)
 
 
+def segment_fft(
+    x: F32, *, nperseg: int, noverlap: int, window: WindowType = 'hann', detrend: bool = True
+) -> npt.NDArray[np.complex64]:
+    """Windowed FFT of every Welch segment of every column, shape (segments, nperseg // 2 + 1, c).
+
+    With ``detrend`` the mean of each segment is removed first (scipy's
+    ``detrend='constant'``); the engine removes the window's mean once instead, which differs
+    only in the lowest lines of each segment.
+    """
+    w = window_values(window, nperseg)
+    step = nperseg - noverlap
+    segs = np.lib.stride_tricks.sliding_window_view(x, nperseg, axis=0)[::step]  # (s, c, nperseg)
+    if detrend:
+        segs = segs - segs.mean(axis=-1, keepdims=True)
+    spec = scipy.fft.rfft(segs * w, axis=-1)
+    return np.transpose(spec, (0, 2, 1)).astype(np.complex64, copy=False)
+
+
+def psd_from_segments(
+    spec: npt.NDArray[np.complex64], fs: float, nperseg: int, window: WindowType = 'hann'
+) -> F32:
+    """Welch PSD ((m/s^2)^2/Hz), shape (nf, c), from the output of :func:`segment_fft`."""
+    w = window_values(window, nperseg).astype(np.float64)
+    power = (spec.real**2 + spec.imag**2).mean(axis=0).astype(np.float32)
+    power *= np.float32(1.0 / (fs * float(np.sum(w**2))))
+    # One-sided: double every line but DC (and Nyquist for an even segment).
+    last = power.shape[0] - 1 if nperseg % 2 == 0 else power.shape[0]
+    power[1:last] *= 2.0
+    return np.asarray(power, dtype=np.float32)
+
+
 def welch_psd(
     x: F32, fs: float, *, nperseg: int, noverlap: int, window: WindowType = 'hann'
 ) -> tuple[F64, F32]:
@@ -54,46 +85,41 @@ def welch_psd(
     Returns:
         Frequencies (Hz), shape (nperseg // 2 + 1,), and the PSD ((m/s^2)^2/Hz), shape (nf, c).
     """
-    w = window_values(window, nperseg)
-    step = nperseg - noverlap
-    segs = np.lib.stride_tricks.sliding_window_view(x, nperseg, axis=0)[::step]  # (s, c, nperseg)
-    segs = segs - segs.mean(axis=-1, keepdims=True)
-    spec = scipy.fft.rfft(segs * w, axis=-1)
-    power = (spec.real**2 + spec.imag**2).mean(axis=0).T.astype(np.float32)  # (nf, c)
-    scale = 1.0 / (fs * float(np.sum(w.astype(np.float64) ** 2)))
-    power *= np.float32(scale)
-    # One-sided: double every line but DC (and Nyquist for an even segment).
-    last = power.shape[0] - 1 if nperseg % 2 == 0 else power.shape[0]
-    power[1:last] *= 2.0
-    return scipy.fft.rfftfreq(nperseg, 1.0 / fs), power
+    spec = segment_fft(x, nperseg=nperseg, noverlap=noverlap, window=window)
+    return scipy.fft.rfftfreq(nperseg, 1.0 / fs), psd_from_segments(spec, fs, nperseg, window)
 
 
-def segment_spectra(
-    x: F32, *, nperseg: int, noverlap: int, window: WindowType, lines: slice
-) -> npt.NDArray[np.complex64]:
-    """Windowed FFT of every Welch segment at the lines ``lines``, shape (s, nl, c).
+def coherence_from_segments(sx: npt.NDArray[np.complex64], sy: npt.NDArray[np.complex64]) -> F64:
+    """Magnitude-squared coherence |Pxy|^2 / (Pxx Pyy) of two segment-FFT sets of equal shape.
 
-    Kept per window so that the cross-spectrum of two streams (and so their coherence)
-    can be formed later without keeping the samples.
+    Equals ``scipy.signal.coherence`` for the same segments (the scale factors cancel).
     """
-    w = window_values(window, nperseg)
-    step = nperseg - noverlap
-    segs = np.lib.stride_tricks.sliding_window_view(x, nperseg, axis=0)[::step]
-    segs = segs - segs.mean(axis=-1, keepdims=True)
-    spec = scipy.fft.rfft(segs * w, axis=-1)[:, :, lines]
-    return np.ascontiguousarray(np.transpose(spec, (0, 2, 1))).astype(np.complex64)
+    pxy = (sx * np.conj(sy)).sum(axis=0)
+    pxx = (np.abs(sx) ** 2).sum(axis=0).astype(np.float64)
+    pyy = (np.abs(sy) ** 2).sum(axis=0).astype(np.float64)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        return np.asarray(np.abs(pxy) ** 2 / (pxx * pyy), dtype=np.float64)
 
 
-def amplitude_spectrum(x: F32, fs: float, *, window: WindowType = 'hann') -> tuple[F64, F32]:
+def amplitude_spectrum(
+    x: F32, fs: float, *, window: WindowType = 'hann', centred: bool = False
+) -> tuple[F64, F32]:
     """Single-sided amplitude spectrum of every column over the whole window.
+
+    Args:
+        x: Samples (N, c) (m/s^2).
+        fs: Sampling rate (Hz).
+        window: Window function name.
+        centred: True when the mean of every column was already removed.
 
     Returns:
         Frequencies (Hz), shape (N // 2 + 1,), and amplitudes (m/s^2), shape (nf, c).
     """
     n = x.shape[0]
     w = window_values(window, n)
-    centred = x - x.mean(axis=0, keepdims=True)
-    spec = scipy.fft.rfft(centred * w[:, None], axis=0)
+    if not centred:
+        x = x - x.mean(axis=0, keepdims=True)
+    spec = scipy.fft.rfft(x * w[:, None], axis=0)
     amp = np.abs(spec).astype(np.float32) * np.float32(2.0 / float(np.sum(w, dtype=np.float64)))
     amp[0] *= 0.5
     return scipy.fft.rfftfreq(n, 1.0 / fs), amp
@@ -139,10 +165,16 @@ def band_lines(freqs: F64, f_low: float, f_high: float) -> slice:
     return slice(lo, max(lo + 1, hi))
 
 
-def find_peaks(amp: F32, df: float, lines: slice, *, snr: float, count: int) -> Peaks:
-    """The ``count`` strongest local maxima of ``amp`` (1-D) in ``lines`` above ``snr`` x floor."""
+def find_peaks(
+    amp: F32, df: float, lines: slice, *, snr: float, count: int, floor: float | None = None
+) -> Peaks:
+    """The ``count`` strongest local maxima of ``amp`` (1-D) in ``lines`` above ``snr`` x floor.
+
+    ``floor`` is the median amplitude of the lines, computed here unless given.
+    """
     seg = amp[lines]
-    floor = float(np.median(seg)) if seg.size else 0.0
+    if floor is None:
+        floor = float(np.median(seg)) if seg.size else 0.0
     if seg.size < 3 or floor <= 0:  # noqa: PLR2004
         empty = np.zeros(0)
         return Peaks(empty, empty, empty, floor)
@@ -179,3 +211,53 @@ def decimate_peaks(values: F32, lines: int) -> tuple[npt.NDArray[np.intp], F32]:
     blocks = padded.reshape(-1, group)
     idx = np.argmax(blocks, axis=1) + np.arange(blocks.shape[0]) * group
     return idx, values[idx]
+
+
+def interpolate_peaks(
+    amp: F32, rows: npt.NDArray[np.intp], cols: npt.NDArray[np.intp], df: float
+) -> tuple[F64, F64]:
+    """Vectorised :func:`interpolate_peak`: peaks at (rows, cols) of ``amp`` (nf, c)."""
+    inner = (rows > 0) & (rows < amp.shape[0] - 1)
+    r = np.clip(rows, 1, amp.shape[0] - 2)
+    a = np.log(np.maximum(amp[r - 1, cols].astype(np.float64), _TINY))
+    b = np.log(np.maximum(amp[r, cols].astype(np.float64), _TINY))
+    c = np.log(np.maximum(amp[r + 1, cols].astype(np.float64), _TINY))
+    denom = a - 2.0 * b + c
+    ok = inner & (denom < 0)
+    p = np.where(ok, 0.5 * (a - c) / np.where(ok, denom, -1.0), 0.0)
+    freq = np.asarray((rows + p) * df, dtype=np.float64)
+    level = np.where(ok, np.exp(b - 0.25 * (a - c) * p), amp[rows, cols].astype(np.float64))
+    return freq, np.asarray(level, dtype=np.float64)
+
+
+def dominant_all(amp: F32, df: float, lines: slice) -> tuple[F64, F64]:
+    """Dominant frequency (Hz) and amplitude (m/s^2) of every column of ``amp`` (nf, c) in ``lines``."""
+    rows = (lines.start or 0) + np.argmax(amp[lines], axis=0)
+    return interpolate_peaks(amp, rows, np.arange(amp.shape[1]), df)
+
+
+def find_peaks_all(amp: F32, df: float, lines: slice, *, snr: float, count: int) -> list[Peaks]:
+    """Vectorised :func:`find_peaks` over every column of ``amp`` (nf, c)."""
+    seg = amp[lines]
+    n_cols = amp.shape[1]
+    floors = np.median(seg, axis=0) if seg.shape[0] else np.zeros(n_cols)
+    empty = np.zeros(0)
+    if seg.shape[0] < 3:  # noqa: PLR2004
+        return [Peaks(empty, empty, empty, float(f)) for f in floors]
+    inner = seg[1:-1]
+    is_max = (inner > seg[:-2]) & (inner >= seg[2:]) & (inner > snr * floors[None, :]) & (floors[None, :] > 0)
+    rows, cols = np.nonzero(is_max)
+    vals = inner[rows, cols]
+    order = np.lexsort((-vals, cols))  # by column, strongest first
+    rows, cols = rows[order], cols[order]
+    starts = np.searchsorted(cols, np.arange(n_cols))
+    rank = np.arange(cols.size) - starts[cols]
+    keep = rank < count
+    rows, cols = rows[keep] + 1 + (lines.start or 0), cols[keep]
+    freq, level = interpolate_peaks(amp, rows, cols, df)
+    out = []
+    for j in range(n_cols):
+        sel = cols == j
+        floor = float(floors[j])
+        out.append(Peaks(freq[sel], level[sel], level[sel] / floor if floor > 0 else level[sel], floor))
+    return out

@@ -184,6 +184,8 @@ class LocationStream:
         """Samples in runs of ``clip_run`` identical values at the block extreme (|a| large)."""
         hi = x.max(axis=0)
         lo = x.min(axis=0)
+        if hi.max() < self.clip_min_level and lo.min() > -self.clip_min_level:
+            return np.zeros(x.shape, dtype=bool)
         at_top = ((x == hi) & (hi >= self.clip_min_level)) | ((x == lo) & (lo <= -self.clip_min_level))
         if not at_top.any():
             return np.zeros_like(at_top)

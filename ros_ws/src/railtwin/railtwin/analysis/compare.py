@@ -1,0 +1,265 @@
+"""Measured vs twin, per channel and speed band (ComparisonRow.msg).
+
+Per (channel, speed band, analysis band) and source, the accumulator keeps the sum of the
+amplitude spectra and of the mean squares of the windows (fixed size). Windows of the two
+sources that end at the same time (same stamp on the hop grid) are paired; their Welch
+segment FFTs add to the pooled auto- and cross-spectra, from which the magnitude-squared
+coherence C = |sum Sxy|^2 / (sum Sxx sum Syy) is read at the measured dominant line.
+Unpaired windows (the twin run on another clock) still give frequencies, amplitudes and
+RMS; their coherence is NaN.
+
+- dominant frequency: peak of the mean amplitude spectrum of the band (interpolated);
+  the analysis band with the larger peak wins;
+- amplitude ratio: the twin's largest mean amplitude within one line of the measured
+  dominant line over the measured amplitude there;
+- RMS ratio: twin RMS / measured RMS (root of the mean of the window mean squares).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from railtwin.analysis.spectra import F64, dominant
+from railtwin.analysis.window import WindowResult
+
+#: Unpaired windows waiting for their partner, per location (bounded).
+MAX_PENDING = 16
+
+
+@dataclass(frozen=True)
+class ComparisonRow:
+    """One channel in one speed band (ComparisonRow.msg, plus ``modelled``).
+
+    Attributes:
+        channel: Test-layout channel.
+        location: Sensor location.
+        axis: Vehicle axis.
+        speed_low: Lower edge of the speed band (m/s).
+        speed_high: Upper edge (m/s).
+        modelled: False when the twin does not model the channel (nothing is compared).
+        measured_dominant_frequency: Hz.
+        twin_dominant_frequency: Hz.
+        frequency_difference: Twin - measured (Hz).
+        amplitude_ratio: Twin / measured at the measured dominant line (1).
+        measured_rms: m/s^2.
+        twin_rms: m/s^2.
+        rms_ratio: Twin / measured (1).
+        coherence: Magnitude-squared coherence at the measured dominant line (0..1); NaN
+            without time-aligned windows.
+        windows: Measured windows in the band.
+        twin_windows: Twin windows in the band.
+    """
+
+    channel: int
+    location: str
+    axis: str
+    speed_low: float
+    speed_high: float
+    modelled: bool
+    measured_dominant_frequency: float
+    twin_dominant_frequency: float
+    frequency_difference: float
+    amplitude_ratio: float
+    measured_rms: float
+    twin_rms: float
+    rms_ratio: float
+    coherence: float
+    windows: int
+    twin_windows: int
+
+    def as_dict(self) -> dict[str, object]:
+        """Plain record for JSON."""
+        return dict(vars(self))
+
+
+@dataclass
+class _Sums:
+    """Accumulated spectra of one (source, channel, speed band, analysis band)."""
+
+    freqs: F64
+    amp: F64
+    first: int
+    mean_square: float = 0.0
+    windows: int = 0
+
+
+@dataclass
+class _Cross:
+    """Pooled segment spectra of paired windows of one (channel, speed band, analysis band)."""
+
+    freqs: F64
+    sxy: npt.NDArray[np.complex128]
+    sxx: F64
+    syy: F64
+    pairs: int = 0
+
+
+@dataclass
+class _Channel:
+    location: str
+    axis: str
+    unavailable_in_twin: bool = False
+    sums: dict[tuple[str, int, str], _Sums] = field(default_factory=dict)
+    cross: dict[tuple[int, str], _Cross] = field(default_factory=dict)
+
+
+class Comparison:
+    """Accumulates measured and twin windows; gives the comparison rows.
+
+    Args:
+        speed_band: Width of a speed band (m/s).
+    """
+
+    def __init__(self, speed_band: float) -> None:
+        self.speed_band = speed_band
+        self._channels: dict[int, _Channel] = {}
+        self._pending: dict[tuple[str, str], OrderedDict[int, WindowResult]] = {}
+        self.changed = False
+
+    def clear(self) -> None:
+        """Forget everything."""
+        self._channels.clear()
+        self._pending.clear()
+        self.changed = True
+
+    def mark_unavailable(self, location: str, channels: tuple[int, ...], axes: Mapping[int, str]) -> None:
+        """Channels the twin stream declares it does not model."""
+        for ch in channels:
+            entry = self._channels.setdefault(ch, _Channel(location, axes.get(ch, '?')))
+            if not entry.unavailable_in_twin:
+                entry.unavailable_in_twin = True
+                self.changed = True
+
+    def add(self, source: str, location: str, res: WindowResult) -> None:
+        """Add one analysed window of ``source`` (``measured`` or ``sim``)."""
+        speed = res.speed.mean
+        if not math.isfinite(speed):
+            return
+        band_index = int(abs(speed) // self.speed_band)
+        lines = slice(0, res.peak_lines.stop)
+        for j, ch in enumerate(res.channels):
+            if not res.valid[j]:
+                continue
+            entry = self._channels.setdefault(ch, _Channel(location, res.axes[j]))
+            key = (source, band_index, res.band.name)
+            sums = entry.sums.get(key)
+            if sums is None:
+                sums = entry.sums[key] = _Sums(
+                    res.freqs[lines].copy(), np.zeros(lines.stop), res.peak_lines.start
+                )
+            sums.amp += res.amp[lines, j]
+            sums.mean_square += float(res.rms[j]) ** 2
+            sums.windows += 1
+        self.changed = True
+        self._pair(source, location, res, band_index)
+
+    def _pair(self, source: str, location: str, res: WindowResult, band_index: int) -> None:
+        other = 'sim' if source == 'measured' else 'measured'
+        mine = self._pending.setdefault((source, location + '|' + res.band.name), OrderedDict())
+        theirs = self._pending.setdefault((other, location + '|' + res.band.name), OrderedDict())
+        key = round(res.end_ns / (res.band.update_s * 1e9))
+        partner = theirs.pop(key, None)
+        if partner is None:
+            mine[key] = res
+            while len(mine) > MAX_PENDING:
+                mine.popitem(last=False)
+            return
+        meas, twin = (res, partner) if source == 'measured' else (partner, res)
+        if meas.seg.shape != twin.seg.shape:
+            return
+        for j, ch in enumerate(meas.channels):
+            if ch not in twin.channels:
+                continue
+            k = twin.channels.index(ch)
+            if not (meas.valid[j] and twin.valid[k]):
+                continue
+            cross_key = (band_index, meas.band.name)
+            entry = self._channels[ch]
+            cross = entry.cross.get(cross_key)
+            if cross is None:
+                n = meas.seg_freqs.size
+                cross = entry.cross[cross_key] = _Cross(
+                    meas.seg_freqs.copy(), np.zeros(n, dtype=np.complex128), np.zeros(n), np.zeros(n)
+                )
+            x = meas.seg[:, :, j].astype(np.complex128)
+            y = twin.seg[:, :, k].astype(np.complex128)
+            cross.sxy += (x * np.conj(y)).sum(axis=0)
+            cross.sxx += (np.abs(x) ** 2).sum(axis=0)
+            cross.syy += (np.abs(y) ** 2).sum(axis=0)
+            cross.pairs += 1
+
+    def rows(self) -> list[ComparisonRow]:
+        """Rows for every channel and speed band with measured windows, in channel order."""
+        self.changed = False
+        out: list[ComparisonRow] = []
+        for ch in sorted(self._channels):
+            entry = self._channels[ch]
+            bands = sorted({b for (src, b, _) in entry.sums if src == 'measured'})
+            out.extend(self._row(ch, entry, b) for b in bands)
+        return out
+
+    def _row(self, ch: int, entry: _Channel, band_index: int) -> ComparisonRow:
+        lo, hi = band_index * self.speed_band, (band_index + 1) * self.speed_band
+        meas = self._best(entry, 'measured', band_index)
+        twin = None if entry.unavailable_in_twin else self._best(entry, 'sim', band_index)
+        m_f, m_a, m_rms, m_n, m_name = meas or (math.nan, math.nan, math.nan, 0, '')
+        t_f, _, t_rms, t_n, _ = twin or (math.nan, math.nan, math.nan, 0, '')
+        amp_ratio, coh = math.nan, math.nan
+        if twin is not None and meas is not None:
+            t_sums = entry.sums.get(('sim', band_index, m_name))
+            if t_sums is not None and t_sums.windows:
+                amp_ratio = self._amp_at(t_sums, m_f) / m_a if m_a > 0 else math.nan
+            cross = entry.cross.get((band_index, m_name))
+            if cross is not None and cross.pairs:
+                k = int(np.argmin(np.abs(cross.freqs - m_f)))
+                denom = cross.sxx[k] * cross.syy[k]
+                coh = float(abs(cross.sxy[k]) ** 2 / denom) if denom > 0 else math.nan
+        return ComparisonRow(
+            channel=ch,
+            location=entry.location,
+            axis=entry.axis,
+            speed_low=lo,
+            speed_high=hi,
+            modelled=not entry.unavailable_in_twin,
+            measured_dominant_frequency=m_f,
+            twin_dominant_frequency=t_f,
+            frequency_difference=t_f - m_f,
+            amplitude_ratio=amp_ratio,
+            measured_rms=m_rms,
+            twin_rms=t_rms,
+            rms_ratio=t_rms / m_rms if m_rms > 0 else math.nan,
+            coherence=coh,
+            windows=m_n,
+            twin_windows=t_n,
+        )
+
+    @staticmethod
+    def _best(entry: _Channel, source: str, band_index: int) -> tuple[float, float, float, int, str] | None:
+        """(dominant Hz, amplitude, RMS, windows, analysis band) of the band with the larger peak."""
+        best = None
+        rms, windows = math.nan, 0
+        for (src, b, name), sums in entry.sums.items():
+            if src != source or b != band_index or not sums.windows:
+                continue
+            mean = (sums.amp / sums.windows).astype(np.float32)
+            df = float(sums.freqs[1] - sums.freqs[0])
+            f, a = dominant(mean, df, slice(sums.first, mean.size))
+            if best is None or a > best[1]:
+                best = (f, a, name)
+            if not windows or sums.windows > windows:  # RMS of the band with most windows
+                rms, windows = math.sqrt(sums.mean_square / sums.windows), sums.windows
+        if best is None:
+            return None
+        return best[0], best[1], rms, windows, best[2]
+
+    @staticmethod
+    def _amp_at(sums: _Sums, freq: float) -> float:
+        mean = sums.amp / sums.windows
+        k = int(np.argmin(np.abs(sums.freqs - freq)))
+        return float(mean[max(0, k - 1) : k + 2].max())

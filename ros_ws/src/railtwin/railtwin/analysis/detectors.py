@@ -1,0 +1,253 @@
+"""The signature detectors, each a small class that turns lines into candidates.
+
+Every detector gets a :class:`Context` (the evidence records of one source and band, the
+lines found in them) and proposes :class:`~railtwin.analysis.findings.Candidate` records;
+the :class:`~railtwin.analysis.engine.Analyzer` runs them and applies the hysteresis.
+
+Support of a candidate (what the hysteresis compares with the thresholds):
+coverage x evidence, coverage 1 for a line seen at several speeds (v_max / v_min >=
+min_speed_ratio) and ``single_speed_factor`` otherwise, evidence
+0.5 + 0.5 min(1, windows / (2 min_windows)). The published confidence is the support times
+the candidate's probability among the plausible explanations of the line.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from railtwin.analysis.candidates import Match, WavelengthCandidate, match_line, plausible
+from railtwin.analysis.config import DetectorConfig
+from railtwin.analysis.findings import Candidate, Finding, FindingKind
+from railtwin.analysis.lines import Line, column, shared_fraction
+
+#: Share of a line's records also in a confirmed line of the other kind above which the
+#: line is taken as a by-product of that one (a fixed band seen at speed steps forms short
+#: wavelength lines, a speed line seen at steady speeds forms short fixed lines).
+_SHADOW = 0.5
+
+
+class ModeLike(Protocol):
+    """A natural mode of the twin, as the modal analysis gives it."""
+
+    @property
+    def frequency_hz(self) -> float:
+        """Natural frequency (Hz)."""
+
+    @property
+    def kind(self) -> str:
+        """Modal vocabulary, e.g. ``carbody_bounce``."""
+
+    @property
+    def label(self) -> str:
+        """Human-readable name."""
+
+
+@dataclass(frozen=True)
+class Context:
+    """What the detectors see at one evaluation of one source and band.
+
+    Attributes:
+        source: ``measured`` or ``sim``.
+        band: Name of the analysis band.
+        now_ns: Time of the newest evidence (ns).
+        records: Evidence records (see ``lines.FIELDS``).
+        speed_lines: Lines of constant wavelength.
+        fixed_lines: Lines of constant frequency.
+        min_windows: Windows a finding needs (the band's ``min_evidence_windows``).
+        rolling_radius: Rolling radius (m), or None.
+    """
+
+    source: str
+    band: str
+    now_ns: int
+    records: npt.NDArray[np.float64]
+    speed_lines: list[Line]
+    fixed_lines: list[Line]
+    min_windows: int
+    rolling_radius: float | None
+
+
+def is_confirmed(line: Line, cfg: DetectorConfig) -> bool:
+    """True when the line was seen at several speeds."""
+    return line.speed_ratio >= cfg.min_speed_ratio
+
+
+def support(line: Line, min_windows: int, cfg: DetectorConfig, now_s: float) -> float:
+    """Support of a line (0..1); 0 when it has had no evidence for ``stale_s``."""
+    if now_s - line.last_t > cfg.stale_s:
+        return 0.0
+    coverage = 1.0 if is_confirmed(line, cfg) else cfg.single_speed_factor
+    evidence = 0.5 + 0.5 * min(1.0, line.windows / (2.0 * min_windows))
+    return coverage * evidence
+
+
+def in_fixed_band(line: Line, cfg: DetectorConfig, min_windows: int) -> bool:
+    """True for a line inside the P2 band with axle-box evidence."""
+    lo, hi = cfg.fixed_band
+    return lo <= line.frequency <= hi and line.axle_windows >= min_windows
+
+
+def live_speed_lines(ctx: Context, cfg: DetectorConfig) -> list[Line]:
+    """Speed lines that are not by-products of a fixed line.
+
+    A speed line is dropped when most of its records belong to a fixed line seen at several
+    speeds, and also, while it is itself seen at one speed only, when they belong to a fixed
+    line in the P2 band at the axle boxes: at one speed the two readings cannot be told
+    apart, and there the speed-independent P2 band is the usual cause.
+    """
+    fixed = [f for f in ctx.fixed_lines if is_confirmed(f, cfg)]
+    p2 = [f for f in ctx.fixed_lines if in_fixed_band(f, cfg, ctx.min_windows)]
+    out = []
+    for s in ctx.speed_lines:
+        if any(shared_fraction(s, f) > _SHADOW for f in fixed):
+            continue
+        if not is_confirmed(s, cfg) and any(shared_fraction(s, f) > _SHADOW for f in p2):
+            continue
+        out.append(s)
+    return out
+
+
+def live_fixed_lines(ctx: Context, cfg: DetectorConfig) -> list[Line]:
+    """Fixed lines that are not by-products of a confirmed speed line."""
+    moving = [s for s in ctx.speed_lines if is_confirmed(s, cfg)]
+    return [f for f in ctx.fixed_lines if not any(shared_fraction(f, s) > _SHADOW for s in moving)]
+
+
+def _kmh(v: float) -> str:
+    return f'{v * 3.6:.0f}' if math.isfinite(v) else '?'
+
+
+class WavelengthDetector:
+    """Wheel-order or track-spacing lines: the frequency moves with speed at constant lambda.
+
+    One class serves wheel_eccentricity, wheel_polygon and periodic_track: they differ only
+    in the candidates they accept; all three see the competing candidates, so a line that
+    fits both a wheel order and a track spacing is reported undecided by both.
+    """
+
+    def __init__(
+        self, kinds: Sequence[FindingKind], candidates: list[WavelengthCandidate], cfg: DetectorConfig
+    ) -> None:
+        self.kinds = tuple(kinds)
+        self.candidates = candidates
+        self.cfg = cfg
+
+    @property
+    def enabled(self) -> bool:
+        """False when no candidate of the detector's kinds exists (no radius or no spacing)."""
+        return any(c.kind in self.kinds for c in self.candidates)
+
+    def propose(self, ctx: Context) -> list[Candidate]:
+        """Candidates of this detector's kinds."""
+        out: dict[str, Candidate] = {}
+        now_s = ctx.now_ns / 1e9
+        for line in live_speed_lines(ctx, self.cfg):
+            sup = support(line, ctx.min_windows, self.cfg, now_s)
+            if sup <= 0 or line.windows < ctx.min_windows:
+                continue
+            options = plausible(match_line(line, self.candidates, self.cfg), self.cfg)
+            total = sum(m.probability for m in options)
+            for m in options:
+                if m.candidate.kind not in self.kinds:
+                    continue
+                cand = self._candidate(ctx, line, m, options, sup, m.probability / total)
+                key = f'{m.candidate.kind}:{m.candidate.label}'
+                if key not in out or out[key].support < cand.support:
+                    out[key] = cand
+        return list(out.values())
+
+    def _candidate(  # noqa: PLR0917  # private helper, all six are needed
+        self, ctx: Context, line: Line, m: Match, options: list[Match], sup: float, share: float
+    ) -> Candidate:
+        c = m.candidate
+        rivals = [o for o in options if o.candidate != c]
+        order = c.order
+        if ctx.rolling_radius and not math.isfinite(order):
+            order = 2.0 * math.pi * ctx.rolling_radius / line.wavelength
+        verdict = (
+            'undecided against ' + ', '.join(f'{o.candidate.kind} {o.candidate.label}' for o in rivals)
+            if rivals
+            else 'no other candidate fits'
+        )
+        what = {
+            'wheel_eccentricity': 'first wheel order dominant',
+            'wheel_polygon': f'wheel polygon of order {c.order:g}',
+            'periodic_track': f'periodic track excitation, {c.label}',
+        }[c.kind]
+        speeds = 'at several speeds' if is_confirmed(line, self.cfg) else 'at one speed so far'
+        summary = (
+            f'{what}: f = v / {line.wavelength:.3f} m (expected {c.wavelength:.3f} m, z = {m.z:.1f}) '
+            f'{speeds}, {line.freq_min:.2f}-{line.freq_max:.2f} Hz at {_kmh(line.speed_min)}-'
+            f'{_kmh(line.speed_max)} km/h on {len(line.channels)} channel(s); {verdict}'
+        )
+        finding = Finding(
+            kind=c.kind,
+            state='active',
+            source=ctx.source,
+            stamp_ns=ctx.now_ns,
+            frequency=line.frequency,
+            wavelength=line.wavelength,
+            order=order if c.kind != 'periodic_track' else math.nan,
+            speed_min=line.speed_min,
+            speed_max=line.speed_max,
+            channels=line.channels,
+            confidence=sup * share,
+            evidence_windows=line.windows,
+            label=c.label,
+            summary=summary,
+        )
+        return Candidate(key=f'{c.kind}:{c.label}', finding=finding, support=sup)
+
+
+class FixedBandDetector:
+    """A speed-independent peak at the axle boxes in the P2 band (frequency stays put)."""
+
+    kind: FindingKind = 'fixed_band'
+
+    def __init__(self, cfg: DetectorConfig, axle_channels: frozenset[int]) -> None:
+        self.cfg = cfg
+        self.axle_channels = axle_channels
+
+    def propose(self, ctx: Context) -> list[Candidate]:
+        """One candidate per fixed line inside the band with axle-box evidence."""
+        lo, hi = self.cfg.fixed_band
+        now_s = ctx.now_ns / 1e9
+        out = []
+        for line in live_fixed_lines(ctx, self.cfg):
+            f = float(np.median(column(ctx.records[line.members], 'freq')))
+            if not lo <= f <= hi or line.axle_windows < ctx.min_windows:
+                continue
+            sup = support(line, ctx.min_windows, self.cfg, now_s)
+            if sup <= 0:
+                continue
+            chans = tuple(c for c in line.channels if c in self.axle_channels)
+            confirmed = is_confirmed(line, self.cfg)
+            state = (
+                f'stays put from {_kmh(line.speed_min)} to {_kmh(line.speed_max)} km/h'
+                if confirmed
+                else 'speed constant so far: not yet shown speed-independent'
+            )
+            finding = Finding(
+                kind='fixed_band',
+                state='active',
+                source=ctx.source,
+                stamp_ns=ctx.now_ns,
+                frequency=f,
+                wavelength=math.nan,
+                order=math.nan,
+                speed_min=line.speed_min,
+                speed_max=line.speed_max,
+                channels=chans,
+                confidence=sup,
+                evidence_windows=line.axle_windows,
+                label=f'{f:.1f} Hz',
+                summary=f'fixed band at {f:.2f} Hz on {len(chans)} axle-box channel(s) (P2 band): {state}',
+            )
+            out.append(Candidate(key='band', finding=finding, support=sup, match_value=f))
+        return out

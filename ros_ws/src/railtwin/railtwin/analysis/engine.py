@@ -1,0 +1,494 @@
+"""The analysis engine: feed blocks and odometry, poll for spectra, findings and comparison.
+
+The same object serves a ROS node (a thin adapter feeds what arrives and publishes what
+``poll`` returns) and ``railtwin analyze`` (fed from a bag). Time convention: integer
+nanoseconds in and out; ``poll(now_ns)`` takes the caller's clock only to tell STALE
+streams, everything else runs on the data's own stamps.
+
+Cost: one amplitude spectrum and one set of Welch segments per location, band and update,
+vectorised over the location's channels; the detectors run once per poll and band on a
+bounded record ring (see ``bench/analysis.py`` for the measured cost).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from railtwin.analysis.candidates import wavelength_candidates
+from railtwin.analysis.compare import Comparison, ComparisonRow
+from railtwin.analysis.config import DEFAULT_TRACK_SPACINGS, AnalysisConfig, BandConfig, Place
+from railtwin.analysis.detect import DetectorBank
+from railtwin.analysis.detectors import ModeLike
+from railtwin.analysis.findings import Finding
+from railtwin.analysis.lines import FIELDS, EvidenceStore
+from railtwin.analysis.rootcause import RootCause
+from railtwin.analysis.speed import SpeedFrequencyMap, SpeedTrack, WindowSpeed
+from railtwin.analysis.status import Status
+from railtwin.analysis.stream import LocationStream, QualityCounters
+from railtwin.analysis.window import ChannelSpectrum, WindowResult, analyse_window, channel_spectra
+from railtwin.blocks import NS_PER_S, AccelBlock
+from railtwin.errors import RailtwinError
+from railtwin.layout import Layout, load_layout
+from railtwin.odometry import OdomSample
+from railtwin.topics import SOURCES
+
+#: A gap or a skipped window keeps a location at WARN for this long (s of data).
+WARN_HOLD_S = 10.0
+
+
+@dataclass(frozen=True)
+class AnalysisOutput:
+    """What one poll returns.
+
+    Attributes:
+        stamp_ns: The poll's time (ns).
+        spectra: Spectra of the windows completed since the last poll (decimated unless
+            asked for in full).
+        findings: Findings that changed since the last poll.
+        comparison: The whole comparison table when it changed since the last poll, else ().
+        location_status: Per ``/<source>/<location>``.
+        detector_status: Per ``<source>/<detector>``.
+        root_causes: Per source, the ranked root cause of its dominant speed line.
+    """
+
+    stamp_ns: int
+    spectra: tuple[ChannelSpectrum, ...]
+    findings: tuple[Finding, ...]
+    comparison: tuple[ComparisonRow, ...]
+    location_status: dict[str, Status]
+    detector_status: dict[str, Status]
+    root_causes: dict[str, RootCause]
+
+
+@dataclass
+class _StreamState:
+    stream: LocationStream
+    next_end: dict[str, int] = field(default_factory=dict)
+    last_valid: int = -1
+    last_total: int = 0
+    last_trouble_ns: int | None = None
+    checked_rate: float = 0.0
+
+
+@dataclass
+class _Accum:
+    """Run-long accumulations of one (source, location) for the report (fixed size)."""
+
+    speed_map: SpeedFrequencyMap
+    channels: tuple[int, ...]
+    rms_sum: npt.NDArray[np.float64]  # (speed bins, c): sum of mean squares
+    rms_count: npt.NDArray[np.int64]
+    spec: dict[str, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.int64]]] = field(
+        default_factory=dict
+    )
+
+
+class Analyzer:
+    """Streaming analysis of measured and twin accelerometer streams.
+
+    Args:
+        config: Options (validated here; the sampling rate is checked per stream).
+        layout: The sensor layout (default: the bundled 39-channel layout).
+        modes: Natural modes of the twin (objects with frequency_hz, kind, label).
+        rolling_radius: Rolling radius of the wheels (m); None disables the wheel detectors.
+        track_spacings: Periodic track spacings (m) by name; None: the seed spacings.
+    """
+
+    def __init__(
+        self,
+        config: AnalysisConfig | None = None,
+        layout: Layout | None = None,
+        *,
+        modes: Sequence[ModeLike] = (),
+        rolling_radius: float | None = None,
+        track_spacings: dict[str, float] | None = None,
+    ) -> None:
+        self.config = config or AnalysisConfig()
+        self.config.check(sample_rate=math.inf)
+        if rolling_radius is not None and not rolling_radius > 0:
+            msg = f'rolling radius {rolling_radius} m must be > 0'
+            raise RailtwinError(msg)
+        spacings = dict(DEFAULT_TRACK_SPACINGS if track_spacings is None else track_spacings)
+        bad = [name for name, s in spacings.items() if not s > 0]
+        if bad:
+            msg = f'track spacing(s) {", ".join(bad)} must be > 0 m'
+            raise RailtwinError(msg)
+        self.layout = layout or load_layout()
+        self.modes = tuple(modes)
+        self.rolling_radius = rolling_radius
+        self.track_spacings = spacings
+        self._loc_index = {loc: i for i, loc in enumerate(self.layout.locations)}
+        self._axle_channels = frozenset(
+            ch.number for ch in self.layout.channels if ch.location.rsplit('/', 1)[-1].startswith('axle')
+        )
+        self._channel_places = {ch.number: _place(ch.location) for ch in self.layout.channels}
+        self._channel_places_by_loc = {loc: _place(loc) for loc in self.layout.locations}
+        self._candidates = wavelength_candidates(rolling_radius, spacings, self.config.detector)
+        self.resets = 0
+        self.unknown_location_blocks = 0
+        self._init_state()
+
+    def _init_state(self) -> None:
+        self._streams: dict[tuple[str, str], _StreamState] = {}
+        self._speed: dict[str, SpeedTrack] = {s: SpeedTrack() for s in SOURCES}
+        cap = self.config.detector.history_records
+        self._stores: dict[tuple[str, str], EvidenceStore] = {
+            (s, b.name): EvidenceStore(cap) for s in SOURCES for b in self.config.bands
+        }
+        self._pending: dict[tuple[str, str, str], WindowResult] = {}
+        self._accum: dict[tuple[str, str], _Accum] = {}
+        self._latest_ns: dict[str, int] = {}
+        self._sim_seen = False
+        self.comparison = Comparison(self.config.compare_speed_band)
+        self.bank = DetectorBank(
+            self.config.detector,
+            self._candidates,
+            modes=self.modes,
+            rolling_radius=self.rolling_radius,
+            axle_channels=self._axle_channels,
+            channel_places=self._channel_places,
+        )
+
+    # -- input ---------------------------------------------------------------------------
+
+    def feed_block(self, source: str, block: AccelBlock) -> None:
+        """Take one block of a stream (``source``: measured or sim)."""
+        _check_source(source)
+        if block.location not in self._loc_index:
+            self.unknown_location_blocks += 1
+            return
+        key = (source, block.location)
+        st = self._streams.get(key)
+        if st is None:
+            st = self._streams[key] = self._new_stream()
+        result = st.stream.feed(block)
+        if result == 'jump':
+            self._reset_source(source)
+            st = self._streams[key] = self._new_stream(jumps=1)
+            st.stream.feed(block)
+        elif result in {'restart', 'gap'}:
+            st.last_trouble_ns = block.stamp_ns
+            if result == 'restart':
+                st.next_end.clear()
+        if st.checked_rate != block.sample_rate:
+            self.config.check(block.sample_rate)
+            st.checked_rate = block.sample_rate
+        if source == 'sim':
+            self._note_twin(block)
+        self._latest_ns[source] = max(self._latest_ns.get(source, 0), block.stamp_ns)
+        place = self._channel_places_by_loc[block.location]
+        for band in self.config.bands:
+            if band.places is None or place in band.places:
+                self._run_windows(source, block.location, st, band)
+
+    def _note_twin(self, block: AccelBlock) -> None:
+        self._sim_seen = True
+        if block.unavailable_channels:
+            axes = {c.number: c.axis for c in self.layout.at(block.location)}
+            self.comparison.mark_unavailable(block.location, block.unavailable_channels, axes)
+
+    def feed_odom(self, source: str, odom: OdomSample) -> None:
+        """Take one odometry sample; a jump back in time resets the source."""
+        _check_source(source)
+        if not self._speed[source].feed(odom):
+            self._reset_source(source)
+            self._speed[source].feed(odom)
+
+    def _new_stream(self, jumps: int = 0) -> _StreamState:
+        cfg = self.config
+        longest = max(b.window_s for b in cfg.bands)
+        # Capacity for the longest window at up to 4 kHz plus one second of slack.
+        cap = round((longest + 1.0) * 4000)
+        stream = LocationStream(
+            capacity=cap, clip_level=cfg.clip_level, clip_run=cfg.clip_run, clip_min_level=cfg.clip_min_level
+        )
+        stream.counters.time_jumps = jumps
+        return _StreamState(stream)
+
+    def _run_windows(self, source: str, location: str, st: _StreamState, band: BandConfig) -> None:
+        s = st.stream
+        fs = s.sample_rate
+        n = band.samples(band.window_s, fs)
+        hop = band.samples(band.update_s, fs)
+        if n > s.capacity:
+            msg = f'analysis band {band.name!r}: a {band.window_s} s window at {fs} Hz exceeds the buffer'
+            raise RailtwinError(msg)
+        end = st.next_end.get(band.name)
+        if end is None:
+            end = -(-(s.first_index + n) // hop) * hop
+        while end <= s.next_index:
+            if end - n < s.run_start:  # the window would span a gap: skip to the first after it
+                after = -(-(s.run_start + n) // hop) * hop
+                s.counters.gap_windows += min((after - end) // hop, n // hop)
+                end = after
+                continue
+            got = s.window(end, n)
+            if got is not None:
+                self._analyse(source, location, st, band, got, end)
+            end += hop
+        st.next_end[band.name] = end
+
+    def _analyse(  # noqa: PLR0917  # private step of _run_windows
+        self,
+        source: str,
+        location: str,
+        st: _StreamState,
+        band: BandConfig,
+        got: tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]],
+        end: int,
+    ) -> None:
+        s = st.stream
+        x, bad = got
+        n = x.shape[0]
+        valid = ~bad
+        s.counters.skipped_windows += int(bad.sum())
+        st.last_valid, st.last_total = int(valid.sum()), valid.size
+        start_ns, end_ns = s.stamp_of(end - n), s.stamp_of(end - 1)
+        if bad.any():
+            st.last_trouble_ns = end_ns
+        if not valid.any():
+            return
+        speed = self._window_speed(source, start_ns, end_ns)
+        res = analyse_window(
+            x,
+            s.sample_rate,
+            band,
+            window=self.config.window,
+            valid=valid,
+            end_index=end,
+            start_ns=start_ns,
+            end_ns=end_ns,
+            speed=speed,
+            channels=s.channels,
+            axes=s.axes,
+            peak_snr=self.config.detector.peak_snr,
+            peak_count=self.config.detector.peaks_per_window,
+        )
+        self._pending[(source, location, band.name)] = res
+        if source in self.config.detect_sources:
+            self._stores[(source, band.name)].add(self._records(res, location))
+        self._accumulate(source, location, res)
+        self.comparison.add(source, location, res)
+
+    def _window_speed(self, source: str, start_ns: int, end_ns: int) -> WindowSpeed:
+        track = self._speed[source]
+        if not len(track):  # the twin may run without its own odometry: use the other one
+            track = self._speed['sim' if source == 'measured' else 'measured']
+        return track.over(start_ns, end_ns)
+
+    def _records(self, res: WindowResult, location: str) -> npt.NDArray[np.float64]:
+        rows: list[tuple[float, ...]] = []
+        t = res.end_ns / NS_PER_S
+        loc = self._loc_index[location]
+        for j, peaks in enumerate(res.peaks):
+            if peaks is None:
+                continue
+            ch = res.channels[j]
+            axle = 1.0 if ch in self._axle_channels else 0.0
+            rows.extend(
+                (t, res.speed.mean, f, a, peaks.floor, loc, ch, axle)
+                for f, a in zip(peaks.frequency, peaks.amplitude, strict=True)
+            )
+        return np.asarray(rows, dtype=np.float64).reshape(-1, len(FIELDS))
+
+    def _accumulate(self, source: str, location: str, res: WindowResult) -> None:
+        cfg = self.config
+        acc = self._accum.get((source, location))
+        if acc is None or acc.channels != res.channels:
+            fmax = max(b.f_high for b in cfg.bands)
+            smap = SpeedFrequencyMap(
+                speed_max=cfg.speed_map_max,
+                speed_step=cfg.speed_map_step,
+                freq_max=fmax,
+                freq_step=cfg.freq_map_step,
+            )
+            c = len(res.channels)
+            acc = _Accum(
+                smap, res.channels, np.zeros((smap.n_speed, c)), np.zeros((smap.n_speed, c), dtype=np.int64)
+            )
+            self._accum[(source, location)] = acc
+        lines = res.peak_lines
+        level = np.sqrt(np.mean(res.amp[lines][:, res.valid].astype(np.float64) ** 2, axis=1))
+        acc.speed_map.add(res.speed.mean, res.freqs[lines], level.astype(np.float32))
+        if res.band == cfg.bands[0] and math.isfinite(res.speed.mean):
+            i = min(acc.speed_map.n_speed - 1, int(res.speed.mean / cfg.speed_map_step))
+            acc.rms_sum[i, res.valid] += res.rms[res.valid] ** 2
+            acc.rms_count[i, res.valid] += 1
+        spec = acc.spec.get(res.band.name)
+        if spec is None:
+            nf = res.freqs.size
+            spec = (
+                res.freqs.copy(),
+                np.zeros((nf, len(res.channels))),
+                np.zeros(len(res.channels), dtype=np.int64),
+            )
+            acc.spec[res.band.name] = spec
+        spec[1][:, res.valid] += res.amp[:, res.valid]
+        spec[2][res.valid] += 1
+
+    # -- output --------------------------------------------------------------------------
+
+    def poll(self, now_ns: int | None = None, *, full_spectra: bool = False) -> AnalysisOutput:
+        """Spectra, changed findings, comparison and status since the last poll."""
+        now = now_ns if now_ns is not None else max(self._latest_ns.values(), default=0)
+        viewer = None if full_spectra else self.config.viewer_lines
+        spectra: list[ChannelSpectrum] = []
+        for (source, location, _), res in self._pending.items():
+            spectra.extend(channel_spectra(res, source, location, self.rolling_radius, viewer_lines=viewer))
+        self._pending.clear()
+        findings: list[Finding] = []
+        for source in self.config.detect_sources:
+            for band in self.config.bands:
+                store = self._stores[(source, band.name)]
+                data_ns = self._latest_ns.get(source)
+                if data_ns is not None:
+                    findings.extend(self.bank.evaluate(source, band, store, data_ns))
+        comparison = tuple(self.comparison.rows()) if self._sim_seen and self.comparison.changed else ()
+        return AnalysisOutput(
+            stamp_ns=now,
+            spectra=tuple(spectra),
+            findings=tuple(findings),
+            comparison=comparison,
+            location_status=self._location_status(now),
+            detector_status=self.bank.status(self._has_odometry(), self._latest_ns),
+            root_causes=self.bank.root_causes(),
+        )
+
+    def _has_odometry(self) -> dict[str, bool]:
+        anyone = any(len(t) for t in self._speed.values())
+        return dict.fromkeys(SOURCES, anyone)
+
+    def _location_status(self, now: int) -> dict[str, Status]:
+        out: dict[str, Status] = {}
+        sources = sorted({s for s, _ in self._streams})
+        for source in sources:
+            for location in self.layout.locations:
+                st = self._streams.get((source, location))
+                out[f'/{source}/{location}'] = _stream_status(st, now, self.config.stale_timeout_s)
+        return out
+
+    def reset(self) -> None:
+        """Forget all data and findings (configuration, modes and radius are kept)."""
+        self.resets += 1
+        self._init_state()
+
+    def _reset_source(self, source: str) -> None:
+        """A jump back in time: forget the source's streams, odometry, evidence and findings."""
+        self.resets += 1
+        for key in [k for k in self._streams if k[0] == source]:
+            del self._streams[key]
+        self._speed[source].clear()
+        for key, store in self._stores.items():
+            if key[0] == source:
+                store.clear()
+        for key in [k for k in self._accum if k[0] == source]:
+            del self._accum[key]
+        self._latest_ns.pop(source, None)
+        self.bank.reset_source(source)
+        self.comparison.clear()
+
+    # -- run-long views (report, state) --------------------------------------------------
+
+    def quality(self) -> dict[str, dict[str, int]]:
+        """Data-quality counters per ``/<source>/<location>``."""
+        return {f'/{s}/{loc}': st.stream.counters.as_dict() for (s, loc), st in sorted(self._streams.items())}
+
+    def total_quality(self) -> QualityCounters:
+        """Data-quality counters summed over every stream."""
+        total = QualityCounters()
+        for st in self._streams.values():
+            for name, value in st.stream.counters.as_dict().items():
+                setattr(total, name, getattr(total, name) + value)
+        return total
+
+    def speed_map(self, source: str, location: str) -> SpeedFrequencyMap | None:
+        """The speed-frequency map of one stream, or None."""
+        acc = self._accum.get((source, location))
+        return acc.speed_map if acc else None
+
+    def rms_by_speed(
+        self, source: str, location: str
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], tuple[int, ...]] | None:
+        """(speed bin centres (m/s), RMS (m/s^2) per bin and channel (NaN: no data), channels)."""
+        acc = self._accum.get((source, location))
+        if acc is None:
+            return None
+        with np.errstate(invalid='ignore', divide='ignore'):
+            rms = np.where(acc.rms_count > 0, np.sqrt(acc.rms_sum / np.maximum(acc.rms_count, 1)), np.nan)
+        centres = (np.arange(rms.shape[0], dtype=np.float64) + 0.5) * self.config.speed_map_step
+        return centres, np.asarray(rms, dtype=np.float64), acc.channels
+
+    def mean_spectrum(
+        self, source: str, location: str, band: str
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], tuple[int, ...]] | None:
+        """(frequencies (Hz), mean amplitude spectrum (m/s^2) per channel, channels) over the run."""
+        acc = self._accum.get((source, location))
+        if acc is None or band not in acc.spec:
+            return None
+        freqs, total, count = acc.spec[band]
+        return freqs, np.asarray(total / np.maximum(count, 1), dtype=np.float64), acc.channels
+
+    def streams(self) -> list[tuple[str, str]]:
+        """(source, location) of every stream seen."""
+        return sorted(self._streams)
+
+    def state_summary(self) -> dict[str, object]:
+        """The engine's state as plain data (for diagnostics and JSON)."""
+        return {
+            'streams': {
+                f'/{s}/{loc}': {
+                    'channels': list(st.stream.channels),
+                    'sample_rate_hz': st.stream.sample_rate,
+                    'next_index': st.stream.next_index,
+                    'quality': st.stream.counters.as_dict(),
+                }
+                for (s, loc), st in sorted(self._streams.items())
+            },
+            'odometry_samples': {s: len(t) for s, t in self._speed.items()},
+            'evidence_records': {f'{s}/{b}': len(st) for (s, b), st in self._stores.items()},
+            'findings_active': [f.as_dict() for f in self.bank.active_findings()],
+            'root_causes': {s: rc.as_dict() for s, rc in self.bank.root_causes().items()},
+            'resets': self.resets,
+            'unknown_location_blocks': self.unknown_location_blocks,
+            'rolling_radius_m': self.rolling_radius,
+            'track_spacings_m': self.track_spacings,
+            'modes': [{'frequency_hz': m.frequency_hz, 'kind': m.kind, 'label': m.label} for m in self.modes],
+        }
+
+
+def _check_source(source: str) -> None:
+    if source not in SOURCES:
+        msg = f'unknown stream source {source!r} (expected one of {", ".join(SOURCES)})'
+        raise RailtwinError(msg)
+
+
+def _place(location: str) -> Place:
+    last = location.rsplit('/', 1)[-1]
+    if last.startswith('axle'):
+        return 'axle box'
+    if location.startswith('floor'):
+        return 'floor'
+    return 'bogie'
+
+
+def _stream_status(st: _StreamState | None, now: int, timeout_s: float) -> Status:
+    if st is None or st.stream.last_block_stamp_ns is None:
+        return Status('STALE', 'no data yet')
+    age = (now - st.stream.last_block_stamp_ns) / NS_PER_S
+    if age > timeout_s:
+        return Status('STALE', f'no data for {age:.1f} s')
+    if st.last_total and st.last_valid == 0:
+        return Status('ERROR', 'every channel of the latest window holds NaN, Inf or clipped samples')
+    if st.last_trouble_ns is not None and (now - st.last_trouble_ns) / NS_PER_S < WARN_HOLD_S:
+        c = st.stream.counters
+        return Status(
+            'WARN',
+            f'recent data trouble: {c.gaps} gap(s), {c.skipped_windows} skipped channel window(s), '
+            f'{c.restarts} restart(s)',
+        )
+    return Status('OK', f'{st.stream.counters.blocks} blocks')

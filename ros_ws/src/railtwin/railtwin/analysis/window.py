@@ -1,0 +1,229 @@
+"""Analysis of one window of one location in one band, and the published spectrum record.
+
+One call computes, for all channels of the location at once: the segment FFTs (Welch
+PSD and, later, coherence), the amplitude spectrum over the whole window, the RMS, and per
+channel the dominant line and the strongest peaks. The PSD lines are sampled at the
+amplitude lines by linear interpolation so that one frequency axis serves both (the
+segment resolution is coarser than the window's) when a spectrum is published.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from railtwin.analysis.config import BandConfig, WindowType
+from railtwin.analysis.spectra import (
+    F32,
+    F64,
+    Peaks,
+    amplitude_spectrum,
+    band_lines,
+    decimate_peaks,
+    dominant_all,
+    find_peaks_all,
+    psd_from_segments,
+    segment_fft,
+)
+from railtwin.analysis.speed import WindowSpeed, wavelength, wheel_order
+from railtwin.layout import Axis
+
+
+@dataclass(frozen=True)
+class WindowResult:
+    """Spectra of one window of one location (all channels).
+
+    Attributes:
+        band: The band.
+        end_index: Index of the sample after the window.
+        start_ns: Stamp of the first sample (ns).
+        end_ns: Stamp of the last sample (ns).
+        speed: Speed over the window.
+        channels: Channels (columns).
+        axes: Axis of each column.
+        valid: Columns without bad samples.
+        freqs: Amplitude-spectrum line frequencies from DC to the band's top (Hz).
+        amp: Amplitude spectrum (m/s^2), shape (len(freqs), c).
+        psd_freqs: Welch line frequencies (Hz), from DC to the band's top.
+        psd: Welch PSD at ``psd_freqs`` ((m/s^2)^2/Hz), shape (len(psd_freqs), c).
+        peak_lines: Lines of the band (a slice of ``freqs``).
+        seg_freqs: Segment-FFT line frequencies of the band (Hz).
+        seg: Segment FFTs at ``seg_freqs``, shape (segments, len(seg_freqs), c).
+        rms: RMS over the window, mean removed (m/s^2), shape (c,).
+        dominant_frequency: Per column (Hz); NaN for invalid columns.
+        dominant_amplitude: Per column (m/s^2).
+        peaks: Strongest significant peaks per column (None for invalid columns).
+    """
+
+    band: BandConfig
+    end_index: int
+    start_ns: int
+    end_ns: int
+    speed: WindowSpeed
+    channels: tuple[int, ...]
+    axes: tuple[Axis, ...]
+    valid: npt.NDArray[np.bool_]
+    freqs: F64
+    amp: F32
+    psd_freqs: F64
+    psd: F32
+    peak_lines: slice
+    seg_freqs: F64
+    seg: npt.NDArray[np.complex64]
+    rms: F64
+    dominant_frequency: F64
+    dominant_amplitude: F64
+    peaks: tuple[Peaks | None, ...]
+
+    @property
+    def df(self) -> float:
+        """Line spacing of the amplitude spectrum (Hz)."""
+        return float(self.freqs[1] - self.freqs[0])
+
+
+def analyse_window(
+    x: F32,
+    fs: float,
+    band: BandConfig,
+    *,
+    window: WindowType,
+    valid: npt.NDArray[np.bool_],
+    end_index: int,
+    start_ns: int,
+    end_ns: int,
+    speed: WindowSpeed,
+    channels: tuple[int, ...],
+    axes: tuple[Axis, ...],
+    peak_snr: float,
+    peak_count: int,
+) -> WindowResult:
+    """Spectra, RMS, dominant lines and peaks of one window ``x`` (N, c) (m/s^2)."""
+    nperseg = band.samples(band.segment_s, fs)
+    noverlap = min(nperseg - 1, round(band.overlap * nperseg))
+    xm = x - x.mean(axis=0, keepdims=True)  # the window's mean, removed once for all spectra
+    f_all, amp_all = amplitude_spectrum(xm, fs, window=window, centred=True)
+    top = int(np.searchsorted(f_all, band.f_high, side='right')) + 2
+    freqs, amp = f_all[:top], np.ascontiguousarray(amp_all[:top])
+    spec = segment_fft(xm, nperseg=nperseg, noverlap=noverlap, window=window, detrend=False)
+    seg_f_all = np.fft.rfftfreq(nperseg, 1.0 / fs).astype(np.float64)
+    seg_top = int(np.searchsorted(seg_f_all, band.f_high, side='right')) + 2
+    seg_lines = band_lines(seg_f_all, band.f_low, band.f_high)
+    psd = psd_from_segments(spec[:, :seg_top], fs, nperseg, window)
+    rms = np.sqrt(np.einsum('ij,ij->j', xm, xm, dtype=np.float64) / xm.shape[0])
+    lines = band_lines(freqs, band.f_low, band.f_high)
+    df = float(freqs[1] - freqs[0])
+    dom_f, dom_a = dominant_all(amp, df, lines)
+    dom_f[~valid] = math.nan
+    dom_a[~valid] = math.nan
+    all_peaks = find_peaks_all(amp, df, lines, snr=peak_snr, count=peak_count)
+    peaks = [p if ok else None for p, ok in zip(all_peaks, valid, strict=True)]
+    return WindowResult(
+        band=band,
+        end_index=end_index,
+        start_ns=start_ns,
+        end_ns=end_ns,
+        speed=speed,
+        channels=channels,
+        axes=axes,
+        valid=valid,
+        freqs=freqs,
+        amp=amp,
+        psd_freqs=seg_f_all[:seg_top],
+        psd=psd,
+        peak_lines=lines,
+        seg_freqs=seg_f_all[seg_lines],
+        seg=np.ascontiguousarray(spec[:, seg_lines, :]),
+        rms=rms,
+        dominant_frequency=dom_f,
+        dominant_amplitude=dom_a,
+        peaks=tuple(peaks),
+    )
+
+
+@dataclass(frozen=True)
+class ChannelSpectrum:
+    """The spectrum of one channel over one window (Spectrum.msg).
+
+    Attributes:
+        source: ``measured`` or ``sim``.
+        location: Sensor location.
+        channel: Test-layout channel.
+        axis: Vehicle axis.
+        band: Analysis band name.
+        stamp_ns: Time of the last sample of the window (ns).
+        window_length: Window length (s).
+        frequency_resolution: Line spacing (Hz).
+        speed: Mean speed over the window (m/s); NaN without odometry.
+        decimated: True when the lines were decimated for viewers (peak-preserving).
+        frequencies: Line frequencies (Hz).
+        psd: Welch PSD ((m/s^2)^2/Hz).
+        amplitude: Single-sided amplitude (m/s^2).
+        dominant_frequency: Interpolated dominant frequency (Hz).
+        dominant_amplitude: Its amplitude (m/s^2).
+        wavelength: speed / dominant frequency (m); NaN without speed.
+        order: Wheel order of the dominant line (1); NaN without speed or radius.
+        rms: RMS over the window (m/s^2).
+    """
+
+    source: str
+    location: str
+    channel: int
+    axis: str
+    band: str
+    stamp_ns: int
+    window_length: float
+    frequency_resolution: float
+    speed: float
+    decimated: bool
+    frequencies: npt.NDArray[np.float32]
+    psd: npt.NDArray[np.float32]
+    amplitude: npt.NDArray[np.float32]
+    dominant_frequency: float
+    dominant_amplitude: float
+    wavelength: float
+    order: float
+    rms: float
+
+
+def channel_spectra(
+    res: WindowResult, source: str, location: str, rolling_radius: float | None, *, viewer_lines: int | None
+) -> list[ChannelSpectrum]:
+    """Spectrum records of the valid channels of a window; decimated when ``viewer_lines``."""
+    out = []
+    for j, ch in enumerate(res.channels):
+        if not res.valid[j]:
+            continue
+        amp = res.amp[:, j]
+        psd_j = np.interp(res.freqs, res.psd_freqs, res.psd[:, j]).astype(np.float32)
+        if viewer_lines is not None and amp.shape[0] > viewer_lines:
+            idx, amp_d = decimate_peaks(amp, viewer_lines)
+            freqs, psd, amp, decimated = res.freqs[idx], psd_j[idx], amp_d, True
+        else:
+            freqs, psd, decimated = res.freqs, psd_j, False
+        f_dom = float(res.dominant_frequency[j])
+        out.append(
+            ChannelSpectrum(
+                source=source,
+                location=location,
+                channel=ch,
+                axis=res.axes[j],
+                band=res.band.name,
+                stamp_ns=res.end_ns,
+                window_length=res.band.window_s,
+                frequency_resolution=res.df,
+                speed=res.speed.mean,
+                decimated=decimated,
+                frequencies=np.asarray(freqs, dtype=np.float32),
+                psd=np.asarray(psd, dtype=np.float32),
+                amplitude=np.asarray(amp, dtype=np.float32),
+                dominant_frequency=f_dom,
+                dominant_amplitude=float(res.dominant_amplitude[j]),
+                wavelength=wavelength(res.speed.mean, f_dom),
+                order=wheel_order(f_dom, res.speed.mean, rolling_radius),
+                rms=float(res.rms[j]),
+            )
+        )
+    return out
