@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from railtwin.bag.mcap_writer import McapBagWriter
 from railtwin.bag.peek import BlockHeader, peek_block
+from railtwin.bag.player import Event, Player, PlayerOptions
 from railtwin.bag.reader import BagReader
 from railtwin.bag.recorder import Recorder
 from railtwin.bag.recover import RecoverReport, recover
@@ -19,7 +20,10 @@ __all__ = [
     'BagReader',
     'BagWriter',
     'BlockHeader',
+    'Event',
     'McapBagWriter',
+    'Player',
+    'PlayerOptions',
     'Recorder',
     'RecoverReport',
     'Storage',

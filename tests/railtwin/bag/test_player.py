@@ -1,0 +1,205 @@
+"""The player core under a fake clock: order, timing, rate, pause, clock ticks, offset, loop."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from railtwin.bag import BagWriter
+from railtwin.bag.peek import peek_block
+from railtwin.bag.player import Event, Player, PlayerOptions
+from railtwin.errors import BagError
+from railtwin.odometry import OdomSample
+
+from .helpers import T0, block
+
+MID = '/measured/floor/mid/accel'
+FRONT = '/measured/floor/front/accel'
+ODOM = '/measured/odom'
+N_BLOCKS = 20  # 2 s of 200-sample blocks at 2 kHz
+
+
+class FakeTime:
+    """A clock that jumps forward when slept on, running scheduled actions on the way."""
+
+    def __init__(self) -> None:
+        self.t = 1000.0
+        self.actions: list[tuple[float, Callable[[], None]]] = []
+
+    def now(self) -> float:
+        return self.t
+
+    def at(self, t: float, action: Callable[[], None]) -> None:
+        self.actions.append((t, action))
+        self.actions.sort(key=lambda a: a[0])
+
+    def sleep(self, dt: float) -> None:
+        target = self.t + dt
+        while self.actions and self.actions[0][0] <= target:
+            when, action = self.actions.pop(0)
+            self.t = max(self.t, when)
+            action()
+            return  # let the player recompute after a state change
+        self.t = target
+
+
+@pytest.fixture(scope='module')
+def bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp('play') / 'run'
+    with BagWriter(path) as w:
+        for k in range(N_BLOCKS):
+            w.write_block(MID, block(200 * k))
+            w.write_block(FRONT, block(200 * k, location='floor/front'))
+            for j in range(5):
+                stamp = T0 + k * 100_000_000 + j * 20_000_000
+                w.write_odom(ODOM, OdomSample(stamp, 0.0, 1.0))
+    return path
+
+
+def _run(bag: Path, fake: FakeTime, **options: object) -> list[Event]:
+    player = Player(bag, PlayerOptions(**options), now=fake.now, sleep=fake.sleep)  # type: ignore[arg-type]
+    return list(player.play())
+
+
+def _messages(events: list[Event]) -> list[Event]:
+    return [e for e in events if e.kind == 'message']
+
+
+@pytest.mark.parametrize('rate', [1.0, 0.5, 4.0])
+def test_messages_in_order_at_the_recorded_timing(bag: Path, rate: float) -> None:
+    fake = FakeTime()
+    start = fake.t
+    msgs = _messages(_run(bag, fake, rate=rate, clock_rate=0))
+    assert len(msgs) == 2 * N_BLOCKS + 5 * N_BLOCKS
+    assert [m.log_ns for m in msgs] == sorted(m.log_ns for m in msgs)
+    for m in msgs:
+        assert m.deadline == pytest.approx(start + (m.log_ns - T0) / 1e9 / rate, abs=1e-9)
+    assert fake.t == pytest.approx(start + (N_BLOCKS * 0.1 - 0.02) / rate, abs=1e-9)
+
+
+def test_block_stamp_is_its_first_sample(bag: Path) -> None:
+    for m in _messages(_run(bag, FakeTime(), topics=(MID,), clock_rate=0)):
+        assert (
+            m.stamp_ns
+            == peek_block(m.data).stamp_ns
+            == T0 + round(peek_block(m.data).first_sample_index * 5e5)
+        )
+
+
+def test_topic_selection_and_remap(bag: Path) -> None:
+    msgs = _messages(_run(bag, FakeTime(), topics=(MID, ODOM), remap={MID: '/replay/mid'}, clock_rate=0))
+    assert {m.topic for m in msgs} == {'/replay/mid', ODOM}
+
+
+def test_clock_ticks_between_messages_follow_bag_time(bag: Path) -> None:
+    fake = FakeTime()
+    events = _run(bag, fake, rate=2.0, clock_rate=100.0, topics=(MID,))
+    ticks = [e for e in events if e.kind == 'clock']
+    # 0.95 s of wall time at 100 Hz, plus the initial tick
+    assert len(ticks) == pytest.approx(96, abs=2)
+    assert ticks[0].stamp_ns == T0
+    values = [t.stamp_ns for t in ticks]
+    assert values == sorted(values)
+    for t in ticks:  # the clock shows the bag time at the tick: (wall - start) * rate
+        assert t.stamp_ns == pytest.approx(T0 + (t.deadline - 1000.0) * 2.0 * 1e9, abs=1e6 * 20)
+
+
+def test_pause_freezes_bag_time_and_resume_continues(bag: Path) -> None:
+    fake = FakeTime()
+    player = Player(bag, PlayerOptions(topics=(MID,), clock_rate=10.0), now=fake.now, sleep=fake.sleep)
+    fake.at(1000.55, player.pause)
+    fake.at(1003.55, player.resume)
+    events = list(player.play())
+    msgs = _messages(events)
+    for m in msgs:
+        offset = (m.log_ns - T0) / 1e9
+        expected = 1000.0 + offset + (3.0 if offset > 0.55 else 0.0)
+        assert m.deadline == pytest.approx(expected, abs=1e-6)
+    paused = [e.stamp_ns for e in events if e.kind == 'clock' and 1000.6 < e.deadline < 1003.5]
+    assert len(paused) >= 25  # the clock keeps ticking while paused ...
+    assert set(paused) == {T0 + 550_000_000}  # ... at the frozen bag time
+
+
+def test_set_rate_changes_speed_without_a_jump(bag: Path) -> None:
+    fake = FakeTime()
+    player = Player(bag, PlayerOptions(topics=(MID,), clock_rate=0), now=fake.now, sleep=fake.sleep)
+    fake.at(1001.0, lambda: player.set_rate(4.0))
+    msgs = _messages(list(player.play()))
+    for m in msgs:
+        offset = (m.log_ns - T0) / 1e9
+        expected = 1000.0 + offset if offset <= 1.0 else 1001.0 + (offset - 1.0) / 4.0
+        assert m.deadline == pytest.approx(expected, abs=1e-6)
+    with pytest.raises(BagError, match='must be a number > 0'):
+        player.set_rate(0.0)
+
+
+def test_start_offset(bag: Path) -> None:
+    fake = FakeTime()
+    msgs = _messages(_run(bag, fake, start_offset=1.0, topics=(MID,), clock_rate=0))
+    assert msgs[0].log_ns == T0 + 1_000_000_000
+    assert msgs[0].deadline == pytest.approx(1000.0)
+    assert len(msgs) == N_BLOCKS // 2
+
+
+def test_loop_restarts_and_the_clock_jumps_back(bag: Path) -> None:
+    fake = FakeTime()
+    player = Player(
+        bag, PlayerOptions(topics=(MID,), loop=True, clock_rate=5.0), now=fake.now, sleep=fake.sleep
+    )
+    events = []
+    for e in player.play():
+        events.append(e)
+        if e.iteration == 2:
+            player.stop()
+    kinds = [e.kind for e in events]
+    assert kinds.count('loop') == 2
+    k = kinds.index('loop')
+    assert events[k + 1].kind == 'clock'
+    assert events[k + 1].stamp_ns == T0  # back at the start
+    assert events[k - 1].stamp_ns > T0 + 1_800_000_000
+    first_pass = [e for e in _messages(events) if e.iteration == 0]
+    second = [e for e in _messages(events) if e.iteration == 1]
+    assert [m.log_ns for m in second] == [m.log_ns for m in first_pass]
+
+
+def test_start_paused_waits_for_resume(bag: Path) -> None:
+    fake = FakeTime()
+    player = Player(
+        bag, PlayerOptions(topics=(MID,), start_paused=True, clock_rate=0), now=fake.now, sleep=fake.sleep
+    )
+    fake.at(1010.0, player.resume)
+    msgs = _messages(list(player.play()))
+    assert msgs[0].deadline == pytest.approx(1010.0)
+
+
+@pytest.mark.parametrize(
+    ('options', 'match'),
+    [
+        ({'rate': 0.0}, 'must be a number > 0'),
+        ({'rate': -1.0}, 'must be a number > 0'),
+        ({'rate': float('nan')}, 'must be a number > 0'),
+        ({'start_offset': 99.0}, 'beyond the end'),
+        ({'topics': ('/nope',)}, 'no topic /nope'),
+        ({'clock_rate': -1.0}, 'clock rate'),
+    ],
+)
+def test_bad_options(bag: Path, options: dict[str, object], match: str) -> None:
+    with pytest.raises(BagError, match=match):
+        Player(bag, PlayerOptions(**options))  # type: ignore[arg-type]
+
+
+def test_real_time_and_stop_from_another_thread(bag: Path) -> None:
+    player = Player(bag, PlayerOptions(rate=10.0, topics=(MID,), clock_rate=50.0))
+    t0 = time.monotonic()
+    msgs = _messages(list(player.play()))
+    elapsed = time.monotonic() - t0
+    assert len(msgs) == N_BLOCKS
+    assert 0.19 - 0.01 < elapsed < 0.19 + 0.5  # 1.9 s of bag at 10x
+    slow = Player(bag, PlayerOptions(rate=0.01, topics=(MID,)))
+    threading.Timer(0.2, slow.stop).start()
+    t0 = time.monotonic()
+    assert len(_messages(list(slow.play()))) == 1  # the first block is due at once, then stop
+    assert time.monotonic() - t0 < 1.0
