@@ -61,7 +61,7 @@ def default_excitation(preset: Preset, *, seed: int | None = 0) -> Excitation:
     )
     if profile is not None:
         text = (
-            f'{spectrum} irregularity ({preset.text("irregularity.iso_class")})'
+            f'ISO 8608 class {preset.text("irregularity.iso_class")}'
             if spectrum == 'iso8608'
             else spectrum
         )

@@ -1,0 +1,44 @@
+"""Ride indices: RMS and the Sperling index from synthetic signals with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from railtwin.dynamics import rms, sperling, sperling_weight
+
+FS = 2000.0
+
+
+def _sine(amplitude: float, freq: float, seconds: float = 10.0) -> np.ndarray:
+    t = np.arange(int(seconds * FS)) / FS
+    return amplitude * np.sin(2 * np.pi * freq * t)
+
+
+def test_rms_of_a_sine() -> None:
+    assert rms(_sine(2.0, 5.0)) == pytest.approx(2.0 / np.sqrt(2), rel=1e-6)
+
+
+def test_sperling_of_a_pure_tone_is_the_textbook_value() -> None:
+    # Synthetic: one line of amplitude A (m/s^2) -> Wz = (A[cm/s^2] * B(f))^(2 / 6.67).
+    a, f = 0.5, 4.0
+    expected = (a * 100 * float(sperling_weight(np.array([f]))[0])) ** (2 / 6.67)
+    assert sperling(_sine(a, f), FS) == pytest.approx(expected, rel=1e-6)
+
+
+def test_sperling_scales_with_amplitude_to_the_power_0_3() -> None:
+    one, two = sperling(_sine(0.2, 6.0), FS), sperling(_sine(0.4, 6.0), FS)
+    assert two / one == pytest.approx(2 ** (2 / 6.67), rel=1e-6)
+
+
+def test_leakage_does_not_change_the_index_much() -> None:
+    on_bin = sperling(_sine(0.3, 5.0), FS)
+    off_bin = sperling(_sine(0.3, 5.05), FS)
+    assert off_bin == pytest.approx(on_bin, rel=0.01)
+
+
+def test_weighting_favours_a_few_hertz_and_vertical_is_lateral_over_1_25() -> None:
+    f = np.array([1.0, 5.0, 30.0])
+    vertical, lateral = sperling_weight(f, 'vertical'), sperling_weight(f, 'lateral')
+    np.testing.assert_allclose(lateral / vertical, 1.25)
+    assert vertical[1] > vertical[0]
+    assert vertical[1] > vertical[2]

@@ -1,0 +1,133 @@
+"""High-speed slab track (seed 001): P2 from beam theory, Den Hartog absorber, track formulas."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from railtwin.dynamics import (
+    Excitation,
+    WheelOutOfRoundness,
+    build_model,
+    load_preset,
+    modal_analysis,
+    sweep,
+)
+from railtwin.dynamics.track import p2_frequency, series, winkler_track
+from railtwin.dynamics.vehicles import absorber_design
+from scipy.integrate import quad
+
+KMH = 1 / 3.6
+E_RAIL, I_RAIL, M_RAIL = 2.059e11, 3.217e-5, 60.64
+
+
+def _p2(fastener: float) -> float:
+    model = build_model(load_preset('high_speed_slab_track', [f'fastener.stiffness={fastener}']))
+    p2 = [m for m in modal_analysis(model) if m.kind == 'p2']
+    assert len(p2) == 4  # one per wheelset
+    return max(m.frequency_hz for m in p2)
+
+
+def _closed_form(fastener: float, hertz: float | None) -> float:
+    track = winkler_track(
+        youngs_modulus=E_RAIL,
+        second_moment=I_RAIL,
+        mass_per_length=M_RAIL,
+        pad_stiffness=fastener,
+        pad_damping=0.0,
+        spacing=0.65,
+    )
+    k = track.stiffness if hertz is None else series(track.stiffness, hertz)
+    unsprung = 1435 / 2 + 160  # half a wheelset with its axle box
+    return p2_frequency(k, unsprung, track.mass)
+
+
+def test_winkler_point_stiffness_and_effective_mass_from_the_deflection_shape() -> None:
+    track = winkler_track(
+        youngs_modulus=E_RAIL,
+        second_moment=I_RAIL,
+        mass_per_length=M_RAIL,
+        pad_stiffness=20e6,
+        pad_damping=0.0,
+        spacing=0.65,
+    )
+    beta = track.beta
+    assert track.stiffness == pytest.approx(8 * E_RAIL * I_RAIL * beta**3, rel=1e-12)
+
+    def psi2(x: float) -> float:
+        return (math.exp(-beta * x) * (math.cos(beta * x) + math.sin(beta * x))) ** 2
+
+    integral, _ = quad(psi2, 0, 60 / beta, limit=400)
+    assert track.mass == pytest.approx(M_RAIL * 2 * integral, rel=1e-6)
+
+
+@pytest.mark.parametrize('fastener', [20e6, 30e6, 40e6])
+def test_p2_frequency_follows_beam_theory(fastener: float) -> None:
+    model = build_model(load_preset('high_speed_slab_track', [f'fastener.stiffness={fastener}']))
+    hertz = model.contacts[0].stiffness
+    f_model = _p2(fastener)
+    assert 20 < f_model < 100
+    # Closed form with the Hertz spring in series (the model's contact), and without it.
+    assert f_model == pytest.approx(_closed_form(fastener, hertz), rel=0.03)
+    assert _closed_form(fastener, hertz) < f_model * 1.03 < _closed_form(fastener, None) * 1.03
+
+
+def test_p2_rises_with_fastener_stiffness_as_beam_theory_predicts() -> None:
+    f20, f40 = _p2(20e6), _p2(40e6)
+    assert f40 > _p2(30e6) > f20
+    # K ~ k^(3/4) and m_t ~ k^(-1/4): the closed form gives the ratio; the model follows it.
+    expected = _closed_form(40e6, None) / _closed_form(20e6, None)
+    assert f40 / f20 == pytest.approx(expected, rel=0.02)
+
+
+def test_wheel_radius_puts_the_400_kmh_eccentricity_at_384_hz() -> None:
+    model = build_model(load_preset('high_speed_slab_track'))
+    assert 400 * KMH / (2 * math.pi * model.rolling_radius) == pytest.approx(38.4, abs=0.1)
+
+
+def test_den_hartog_design() -> None:
+    preset = load_preset('high_speed_slab_track', ['absorber.enabled=1', 'absorber.mass_ratio=0.2'])
+    design = absorber_design(preset, modal_mass=1000.0)
+    assert design is not None
+    assert design.mass == pytest.approx(200.0)
+    assert design.frequency == pytest.approx(38.4 / 1.2)
+    assert math.sqrt(design.stiffness / design.mass) / (2 * math.pi) == pytest.approx(design.frequency)
+    zeta = design.damping / (2 * math.sqrt(design.stiffness * design.mass))
+    assert zeta == pytest.approx(math.sqrt(3 * 0.2 / (8 * 1.2**3)))
+    assert absorber_design(load_preset('high_speed_slab_track'), 1000.0) is None
+
+
+def test_absorber_lowers_the_axle_box_response_at_its_tuned_speed() -> None:
+    eccentricity = Excitation((WheelOutOfRoundness(1, 0.05e-3),))
+    speed = np.array([400 * KMH])  # eccentricity at 38.4 Hz, the design frequency
+    results = {}
+    for label, overrides in {'off': [], 'on': ['absorber.enabled=1']}.items():
+        model = build_model(load_preset('high_speed_slab_track', overrides))
+        results[label] = sweep(model, eccentricity, speed, 'bogie1/axle1').rms[0]
+    assert results['on'] < 0.8 * results['off']
+
+
+def test_absorber_adds_modes_of_its_kind() -> None:
+    model = build_model(load_preset('high_speed_slab_track', ['absorber.enabled=1']))
+    kinds = [m.kind for m in modal_analysis(model)]
+    assert kinds.count('absorber') + kinds.count('p2') == 8
+    assert 'absorber' in kinds
+
+
+def test_static_deflection_of_the_track_is_wheel_load_over_track_stiffness() -> None:
+    model = build_model(load_preset('high_speed_slab_track'))
+    static = model.static_deflection()
+    vehicle = 38500 + 2 * 2160 + 4 * (1435 + 320)
+    wheel_load = vehicle * 9.80665 / 8
+    track = winkler_track(
+        youngs_modulus=E_RAIL,
+        second_moment=I_RAIL,
+        mass_per_length=M_RAIL,
+        pad_stiffness=20e6,
+        pad_damping=0.0,
+        spacing=0.65,
+    )
+    # Each wheelset's track DOF carries two wheel loads plus its own weight on two rails.
+    expected = (2 * wheel_load + 2 * track.mass * 9.80665) / (2 * track.stiffness)
+    assert static['track1.z'] == pytest.approx(-expected, rel=1e-9)

@@ -1,0 +1,87 @@
+"""Straddle monorail (seed 002): beam spans under the moving car, finger plates, class A roughness."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from railtwin.dynamics import (
+    BeamDeflection,
+    Simulator,
+    build_model,
+    default_excitation,
+    load_preset,
+    modal_analysis,
+    sweep,
+)
+
+KMH = 1 / 3.6
+
+
+def test_single_load_midspan_deflection_is_pl3_over_48ei() -> None:
+    beam = build_model(load_preset('straddle_monorail')).beam
+    assert beam is not None
+    load = 10e3
+    expected = load * beam.span**3 / (48 * beam.bending_stiffness)
+    assert beam.static_deflection(beam.span / 2, beam.span / 2, load) == pytest.approx(expected, rel=1e-12)
+    # Maxwell reciprocity.
+    assert beam.static_deflection(3.0, 15.0, load) == pytest.approx(beam.static_deflection(15.0, 3.0, load))
+
+
+def test_beam_modes_are_listed_with_the_vehicle_modes() -> None:
+    model = build_model(load_preset('straddle_monorail'))
+    modes = modal_analysis(model)
+    beam = [m for m in modes if m.kind == 'beam_bending']
+    assert len(beam) == 3
+    assert beam[1].frequency_hz == pytest.approx(4 * beam[0].frequency_hz)
+    bogie = [m for m in modes if m.kind in {'bogie_bounce', 'bogie_pitch'}]
+    assert all(2 < m.frequency_hz < 15 for m in bogie)
+
+
+def test_slow_passage_deflection_is_the_static_influence_line() -> None:
+    model = build_model(load_preset('straddle_monorail'))
+    beam = model.beam
+    assert beam is not None
+    evaluator = BeamDeflection().evaluator(model, 2000.0)
+    v = 0.5  # m/s: passing frequency 0.02 Hz, far below the 5 Hz first mode
+    s = 30.0 + np.arange(60000) * (v / 2000.0)
+    u = evaluator.matrix @ evaluator.basis(s, np.full(s.size, v))
+    loads = [c.static_load for c in model.contacts]
+    xs = model.contact_x
+    for j in (0, 25000, 59999):
+        pos = s[j] + xs
+        span = np.floor(pos / beam.span)
+        xi = pos - span * beam.span
+        w = sum(beam.static_deflection(xi[0], xi[k], loads[k]) for k in range(len(xs)) if span[k] == span[0])
+        assert -u[0, j] == pytest.approx(w, rel=0.02)
+
+
+def test_simulation_is_seeded_and_finite() -> None:
+    preset = load_preset('straddle_monorail')
+    model = build_model(preset)
+    runs = [
+        Simulator(model, default_excitation(preset, seed=seed)).step(8000, 43 * KMH) for seed in (3, 3, 4)
+    ]
+    frame = [r.series('bogie1/frame') for r in runs]
+    assert np.all(np.isfinite(frame[0]))
+    np.testing.assert_array_equal(frame[0], frame[1])
+    assert not np.array_equal(frame[0], frame[2])
+
+
+def test_finger_plates_excite_lines_at_multiples_of_v_over_22m() -> None:
+    preset = load_preset(
+        'straddle_monorail',
+        ['irregularity.spectrum=none', 'beam.deflection=0', 'beam.finger_plate.amplitude=0.5e-3'],
+    )
+    model = build_model(preset)
+    excitation = default_excitation(preset)
+    lines = excitation.harmonics(model)
+    cycles = lines.wavenumber * 22.0 / (2 * math.pi)
+    assert np.allclose(cycles, np.round(cycles), atol=1e-9)
+    v = 43 * KMH
+    block = Simulator(model, excitation).step(44000, v)  # 22 s = 12 spans
+    result = sweep(model, excitation, [v], 'bogie1/frame')
+    steady = block.series('bogie1/frame')[-int(22.0 / v * 2000) * 5 :]
+    rms_td = float(np.sqrt(np.mean(steady**2)))
+    assert rms_td == pytest.approx(result.rms[0], rel=0.02)
