@@ -1,5 +1,7 @@
-"""Bag throughput: import (CSV and arrays) against rosbags' raw writing of the same blocks,
-and the recorder's write rate against rosbags' and the mcap package's raw writers.
+"""Bag throughput: import and recorder against rosbags' raw writing of the same blocks.
+
+Import from CSV and from arrays, and the recorder's write rate, each against rosbags' and
+the mcap package's raw writers in the same run.
 
 All data here is SYNTHETIC (noise), 39 channels at 2 kHz in blocks of 200 samples. Not a
 test; ``bench/run.py`` calls :func:`run_bag_benchmark`.
@@ -14,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from railtwin.bag.cdr_block import encode_block
 from railtwin.bag.mcap_writer import McapBagWriter
 from railtwin.bag.recorder import Recorder
@@ -32,7 +35,7 @@ SECONDS = 30.0
 CHANNELS = 39
 
 
-def _synthetic(seconds: float) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[type-arg]
+def _synthetic(seconds: float) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     n = round(seconds * RATE)
     rng = np.random.default_rng(1)
     t = np.arange(n) / RATE
@@ -40,7 +43,7 @@ def _synthetic(seconds: float) -> tuple[np.ndarray, np.ndarray]:  # type: ignore
     return t, values
 
 
-def _blocks(t: np.ndarray, values: np.ndarray) -> list[tuple[str, int, bytes]]:  # type: ignore[type-arg]
+def _blocks(t: npt.NDArray[np.float64], values: npt.NDArray[np.float64]) -> list[tuple[str, int, bytes]]:
     """The (topic, stamp, CDR) the importer would write, serialized up front."""
     layout = load_layout()
     out = []
