@@ -10,8 +10,8 @@ RMS; their coherence is NaN.
 
 - dominant frequency: peak of the mean amplitude spectrum of the band (interpolated);
   the analysis band with the larger peak wins;
-- amplitude ratio: the twin's largest mean amplitude within one line of the measured
-  dominant line over the measured amplitude there;
+- amplitude ratio: the twin's (interpolated) peak of the mean amplitude spectrum within one
+  line of the measured dominant line over the measured amplitude there;
 - RMS ratio: twin RMS / measured RMS (root of the mean of the window mean squares).
 """
 
@@ -260,6 +260,8 @@ class Comparison:
 
     @staticmethod
     def _amp_at(sums: _Sums, freq: float) -> float:
-        mean = sums.amp / sums.windows
+        """Interpolated peak amplitude of the mean spectrum within one line of ``freq``."""
+        mean = (sums.amp / sums.windows).astype(np.float32)
         k = int(np.argmin(np.abs(sums.freqs - freq)))
-        return float(mean[max(0, k - 1) : k + 2].max())
+        df = float(sums.freqs[1] - sums.freqs[0])
+        return dominant(mean, df, slice(max(1, k - 1), min(mean.size, k + 2)))[1]

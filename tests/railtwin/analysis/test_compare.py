@@ -1,0 +1,89 @@
+"""Measured vs twin on synthetic runs: twin = 0.8 x measured, and a channel the twin lacks."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import scipy.signal
+from railtwin.analysis.engine import Analyzer
+from railtwin.analysis.spectra import coherence_from_segments, segment_fft
+from railtwin.blocks import AccelBlock
+
+from tests.railtwin.analysis.synth import Event, LineSpec, drive, ramp, run
+
+R = 0.263
+CIRC = 2 * math.pi * R
+
+
+def _with_twin(events: Iterator[Event], gain: float, drop: tuple[int, ...] = ()) -> Iterator[Event]:
+    """Each measured event followed by a twin copy (samples x gain; channels ``drop`` left out)."""
+    for ev in events:
+        yield ev
+        if ev.block is None:
+            continue
+        b = ev.block
+        keep = [j for j, ch in enumerate(b.channels) if ch not in drop]
+        yield Event(
+            'sim',
+            AccelBlock(
+                stamp_ns=b.stamp_ns,
+                location=b.location,
+                sample_rate=b.sample_rate,
+                first_sample_index=b.first_sample_index,
+                channels=tuple(b.channels[j] for j in keep),
+                axes=tuple(b.axes[j] for j in keep),
+                samples=(b.samples[:, keep] * np.float32(gain)).astype(np.float32),
+                unavailable_channels=tuple(ch for ch in b.channels if ch in drop),
+            ),
+            None,
+        )
+
+
+def _rows(gain: float, drop: tuple[int, ...] = ()) -> list:
+    an = Analyzer(rolling_radius=R)
+    line = LineSpec(0.3, wavelength=CIRC, locations={'bogie1/axle1': 1.0, 'floor/mid': 0.5})
+    events = run(40.0, ramp(10, 20, 40.0), [line], locations=('bogie1/axle1', 'floor/mid'))
+    drive(an, _with_twin(events, gain, drop))
+    return an.comparison.rows()
+
+
+def test_twin_at_0_8_gives_ratio_0_8_and_coherence_1() -> None:
+    rows = _rows(0.8)
+    z_rows = [r for r in rows if r.channel in {3, 33} and r.windows >= 5]
+    assert len(z_rows) >= 4  # two channels, at least two 5 km/h bands each
+    for r in z_rows:
+        assert r.modelled
+        assert r.amplitude_ratio == pytest.approx(0.8, rel=0.01)
+        assert r.rms_ratio == pytest.approx(0.8, rel=0.01)
+        assert r.coherence > 0.99
+        assert abs(r.frequency_difference) < 0.01 * r.measured_dominant_frequency
+        # the dominant line is the order-1 line at the band's speeds: f = v / (2 pi r)
+        assert r.speed_low / CIRC * 0.95 <= r.measured_dominant_frequency <= r.speed_high / CIRC * 1.05
+    assert all(r.speed_high - r.speed_low == pytest.approx(5 / 3.6) for r in rows)
+
+
+def test_channels_the_twin_does_not_model_are_not_compared() -> None:
+    rows = _rows(0.8, drop=(31,))
+    r31 = [r for r in rows if r.channel == 31]
+    assert r31
+    for r in r31:
+        assert not r.modelled
+        assert math.isnan(r.twin_dominant_frequency)
+        assert math.isnan(r.rms_ratio)
+        assert math.isnan(r.coherence)
+        assert r.windows > 0
+    assert all(r.modelled for r in rows if r.channel != 31)
+
+
+def test_coherence_from_segments_equals_scipy_coherence() -> None:
+    rng = np.random.default_rng(5)
+    x = rng.standard_normal((8000, 1)).astype(np.float32)  # synthetic noise
+    y = (0.5 * x + 0.5 * rng.standard_normal((8000, 1))).astype(np.float32)
+    sx = segment_fft(x, nperseg=1000, noverlap=500)
+    sy = segment_fft(y, nperseg=1000, noverlap=500)
+    mine = coherence_from_segments(sx, sy)[:, 0]
+    _, ref = scipy.signal.coherence(x[:, 0], y[:, 0], fs=2000.0, nperseg=1000, noverlap=500)
+    np.testing.assert_allclose(mine, ref, rtol=1e-3, atol=1e-4)

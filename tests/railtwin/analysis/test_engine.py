@@ -1,0 +1,177 @@
+"""The engine API on synthetic streams: spectra, speed views, quality flags and status."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from railtwin.analysis.config import AnalysisConfig, AnalysisConfigError, BandConfig
+from railtwin.analysis.engine import Analyzer
+from railtwin.blocks import AccelBlock
+from railtwin.errors import RailtwinError
+from railtwin.odometry import OdomSample
+
+from tests.railtwin.analysis.synth import FS, T0, LineSpec, drive, ramp, run
+
+R = 0.263
+CIRC = 2 * math.pi * R
+FLOOR = {'floor/mid': 1.0}
+
+
+def _block(first: int, samples: np.ndarray, location: str = 'floor/mid') -> AccelBlock:
+    return AccelBlock(
+        stamp_ns=T0 + round(first * 1e9 / FS),
+        location=location,
+        sample_rate=FS,
+        first_sample_index=first,
+        channels=(31, 32, 33),
+        axes=('x', 'y', 'z'),
+        samples=samples.astype(np.float32),
+    )
+
+
+def _noise_blocks(seconds: float, start: int = 0, seed: int = 0) -> list[AccelBlock]:
+    rng = np.random.default_rng(seed)
+    return [
+        _block(i, 0.05 * rng.standard_normal((200, 3)))
+        for i in range(start, start + round(seconds * FS), 200)
+    ]
+
+
+def test_spectra_carry_dominant_frequency_wavelength_and_order() -> None:
+    an = Analyzer(rolling_radius=R)
+    # Constant 18 km/h: the order-1 line is at 5 / 1.652 = 3.026 Hz (synthetic).
+    events = run(
+        10.0, ramp(18, 18, 1.0), [LineSpec(0.3, wavelength=CIRC, locations=FLOOR)], locations=('floor/mid',)
+    )
+    for ev in events:
+        if ev.odom is not None:
+            an.feed_odom('measured', ev.odom)
+        elif ev.block is not None:
+            an.feed_block('measured', ev.block)
+    out = an.poll()
+    spectra = [s for s in out.spectra if s.channel == 33 and s.band == 'low']
+    assert len(spectra) == 1  # only the newest window of each channel and band is published
+    s = spectra[0]
+    v = 18 / 3.6
+    assert s.speed == pytest.approx(v, rel=1e-6)
+    assert s.dominant_frequency == pytest.approx(v / CIRC, rel=0.01)
+    assert s.wavelength == pytest.approx(CIRC, rel=0.01)
+    assert s.order == pytest.approx(1.0, rel=0.01)
+    assert not s.decimated  # 0-20 Hz at 0.25 Hz: fewer lines than a viewer takes
+    assert s.window_length == 4.0
+    assert s.frequency_resolution == pytest.approx(0.25)
+    assert s.rms == pytest.approx(math.sqrt(0.3**2 / 2 + 0.05**2), rel=0.05)
+    psd_line = float(s.psd[int(np.argmin(np.abs(s.frequencies - s.dominant_frequency)))])
+    assert psd_line > 100 * float(np.median(s.psd))
+
+
+def test_full_spectra_on_request_and_decimated_by_default() -> None:
+    cfg = AnalysisConfig(viewer_lines=32)
+    an = Analyzer(cfg)
+    for b in _noise_blocks(5.0):
+        an.feed_block('measured', b)
+    dec = [s for s in an.poll().spectra if s.band == 'low']
+    assert dec
+    assert all(s.decimated and s.frequencies.size <= 33 for s in dec)
+    for b in _noise_blocks(1.0, start=10000):
+        an.feed_block('measured', b)
+    full = [s for s in an.poll(full_spectra=True).spectra if s.band == 'low']
+    assert full
+    assert all(not s.decimated and s.frequencies.size > 32 for s in full)
+
+
+def test_nan_channel_is_skipped_and_flagged_while_the_others_go_on() -> None:
+    an = Analyzer()
+    blocks = _noise_blocks(6.0)
+    bad = blocks[5].samples.copy()
+    bad[3, 2] = np.nan  # channel 33 only
+    blocks[5] = replace(blocks[5], samples=bad)
+    for b in blocks:
+        an.feed_block('measured', b)
+    out = an.poll()
+    q = an.quality()['/measured/floor/mid']
+    assert q['nonfinite_samples'] == 1
+    assert q['skipped_windows'] >= 1
+    chans = {s.channel for s in out.spectra if s.band == 'low'}
+    assert 31 in chans
+    assert out.location_status['/measured/floor/mid'].level == 'WARN'
+
+
+def test_all_channels_bad_is_error_and_silence_is_stale() -> None:
+    an = Analyzer()
+    blocks = _noise_blocks(5.0)
+    blocks[-1] = replace(blocks[-1], samples=np.full((200, 3), np.inf, dtype=np.float32))
+    for b in blocks:
+        an.feed_block('measured', b)
+    out = an.poll()
+    assert out.location_status['/measured/floor/mid'].level == 'ERROR'
+    assert out.location_status['/measured/bogie1/axle1'].level == 'STALE'  # never seen
+    later = an.poll(T0 + 60 * 10**9)
+    assert later.location_status['/measured/floor/mid'].level == 'STALE'
+
+
+def test_a_lost_block_skips_the_windows_spanning_it() -> None:
+    an = Analyzer()
+    blocks = _noise_blocks(12.0)
+    del blocks[30]  # samples 6000..6200 lost
+    for b in blocks:
+        an.feed_block('measured', b)
+    q = an.quality()['/measured/floor/mid']
+    assert q['gaps'] == 1
+    assert q['lost_samples'] == 200
+    assert q['gap_windows'] >= 1
+    # low band: windows end every 2000 samples, 8000 long; none may contain 6000..6200
+    assert an.poll().location_status['/measured/floor/mid'].level == 'WARN'
+
+
+def test_speed_frequency_map_follows_the_order_line() -> None:
+    an = Analyzer(rolling_radius=R)
+    line = LineSpec(0.3, wavelength=CIRC, locations=FLOOR)
+    drive(an, run(60.0, ramp(10, 30, 60.0), [line], locations=('floor/mid',)))
+    smap = an.speed_map('measured', 'floor/mid')
+    assert smap is not None
+    mean = smap.mean()
+    speeds = (smap.speed_edges[:-1] + smap.speed_edges[1:]) / 2
+    f_centres = (smap.freq_edges[:-1] + smap.freq_edges[1:]) / 2
+    low = f_centres <= 20.0
+    rows = [i for i in range(mean.shape[0]) if np.isfinite(mean[i, low]).sum() > 10 and speeds[i] > 3.2]
+    assert len(rows) >= 5
+    for i in rows:
+        f_peak = f_centres[low][int(np.nanargmax(mean[i, low]))]
+        assert abs(f_peak - speeds[i] / CIRC) <= 0.35  # within the speed bin's spread + a map bin
+
+
+def test_unknown_source_and_bad_options_are_one_line_errors() -> None:
+    an = Analyzer()
+    with pytest.raises(RailtwinError, match='unknown stream source'):
+        an.feed_block('replay', _noise_blocks(0.1)[0])
+    with pytest.raises(RailtwinError, match='rolling radius'):
+        Analyzer(rolling_radius=-1.0)
+    with pytest.raises(AnalysisConfigError, match='segment_s'):
+        Analyzer(AnalysisConfig(bands=(BandConfig('b', 1.0, 20.0, window_s=4.0, segment_s=8.0),)))
+    an2 = Analyzer(AnalysisConfig(bands=(BandConfig('b', 1.0, 400.0, window_s=4.0, segment_s=2.0),)))
+    slow = replace(_noise_blocks(0.1)[0], sample_rate=500.0)
+    with pytest.raises(AnalysisConfigError, match='Nyquist'):
+        an2.feed_block('measured', slow)
+
+
+def test_unknown_location_is_counted_not_fatal() -> None:
+    an = Analyzer()
+    an.feed_block('measured', replace(_noise_blocks(0.1)[0], location='roof'))
+    assert an.unknown_location_blocks == 1
+
+
+def test_state_summary_is_plain_json_and_reset_forgets() -> None:
+    an = Analyzer(rolling_radius=R)
+    for b in _noise_blocks(5.0):
+        an.feed_block('measured', b)
+    an.feed_odom('measured', OdomSample(T0, 0.0, 5.0))
+    text = json.dumps(an.state_summary(), allow_nan=True)
+    assert '/measured/floor/mid' in text
+    an.reset()
+    assert an.state_summary()['streams'] == {}
+    assert an.resets == 1
