@@ -168,3 +168,32 @@ def test_recover_bad_inputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     _fails(capsys, ['bag', 'recover', str(tmp_path / 'x.mcap'), '--out', str(out)], 'no MCAP magic', out)
     (tmp_path / 'folder').mkdir()
     _fails(capsys, ['bag', 'recover', str(tmp_path / 'folder'), '--out', str(out)], 'found 0', out)
+
+
+def test_import_imu_bag(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from railtwin.bag import BagWriter  # noqa: PLC0415
+
+    from tests.railtwin.fielddata.test_imu_import import T0, _imu  # noqa: PLC0415
+
+    with BagWriter(tmp_path / 'imu') as bag:
+        for i in range(500):
+            bag.write_raw(
+                '/imu/front', 'sensor_msgs/msg/Imu', T0 + i * 500_000, _imu(T0 + i * 500_000, (0.1, 0.2, 0.3))
+            )
+    out = tmp_path / 'out'
+    _fails(capsys, ['import', str(tmp_path / 'imu'), '--out', str(out)], 'needs --map TOPIC=LOCATION', out)
+    _fails(
+        capsys,
+        ['import', str(tmp_path / 'imu'), '--out', str(out), '--map', '/imu/x=floor/front'],
+        'no topic /imu/x',
+        out,
+    )
+    assert (
+        main(
+            ['import', str(tmp_path / 'imu'), '--out', str(out), '--map', '/imu/front=floor/front', '--json']
+        )
+        == 0
+    )
+    result = json.loads(capsys.readouterr().out)
+    assert result['topics'] == {'/measured/floor/front/accel': 3}
+    assert result['quality']['measured_rate_hz'] == pytest.approx(2000.0)
