@@ -203,3 +203,21 @@ def test_real_time_and_stop_from_another_thread(bag: Path) -> None:
     t0 = time.monotonic()
     assert len(_messages(list(slow.play()))) == 1  # the first block is due at once, then stop
     assert time.monotonic() - t0 < 1.0
+
+
+def test_replay_into_the_recorder_reproduces_the_reference_bag(tmp_path: Path) -> None:
+    """Player -> Recorder, as replay and record nodes would chain them: nothing lost or changed."""
+    from railtwin.bag import BagReader, Recorder  # noqa: PLC0415
+
+    ref = Path(__file__).resolve().parents[3] / 'bags' / 'suspended_monorail_reference'
+    fake = FakeTime()
+    player = Player(ref, PlayerOptions(rate=50.0, clock_rate=0), now=fake.now, sleep=fake.sleep)
+    with Recorder(tmp_path / 'copy') as rec:
+        for e in player.play():
+            rec.write(e.topic, e.msgtype, e.log_ns, e.data, stamp_ns=e.stamp_ns)
+    summary = rec.close()
+    assert summary['lost_samples'] == 0
+    assert all(t.get('repeated_blocks', 0) == 0 for t in summary['topics'].values())  # type: ignore[attr-defined]
+    with BagReader(ref) as a, BagReader(tmp_path / 'copy') as b:
+        assert a.message_counts == b.message_counts
+        assert all(x == y for x, y in zip(a.raw_messages(), b.raw_messages(), strict=True))

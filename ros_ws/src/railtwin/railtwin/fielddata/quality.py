@@ -38,12 +38,14 @@ POLARITY_CORRELATION = -0.5
 MAX_EXAMPLES = 10
 _KEEP_RUN_VALUES = 8
 
-#: Plausible RMS (m/s^2) of a running vehicle per location class (assumption: axle boxes see
-#: impacts of tens of g, bogie frames a few g, the car body a fraction of a g).
+#: Plausible RMS (m/s^2) of a RUNNING vehicle per location class (assumption: axle boxes see
+#: impacts of tens of g, bogie frames a few g, the car body a fraction of a g; the lower
+#: bounds are what a vehicle in motion hardly goes below, so volts read as m/s^2 - a 100 mV/g
+#: sensor gives 0.01 V per m/s^2 - fall under them; a standing vehicle may too).
 RMS_RANGE: dict[str, tuple[float, float]] = {
-    'axle': (0.01, 500.0),
-    'bogie': (0.003, 200.0),
-    'floor': (0.001, 50.0),
+    'axle': (0.2, 500.0),
+    'bogie': (0.05, 200.0),
+    'floor': (0.02, 50.0),
 }
 
 
@@ -336,7 +338,12 @@ class QualityCheck:
             out.append(('dc_offset', f'mean {mean:.4g} m/s^2 (limit {DC_LIMIT} m/s^2)'))
         lo, hi = RMS_RANGE[location_class(ch.location)]
         if s.std < lo:
-            out.append(('units', f'RMS {s.std:.3g} m/s^2 below {lo} m/s^2: volts or g taken as m/s^2?'))
+            out.append(
+                (
+                    'units',
+                    f'RMS {s.std:.3g} m/s^2 below {lo} m/s^2 of a running vehicle: volts taken as m/s^2?',
+                )
+            )
         elif s.std > hi:
             out.append(('units', f'RMS {s.std:.3g} m/s^2 above {hi} m/s^2: mV or counts taken as m/s^2?'))
         return out
