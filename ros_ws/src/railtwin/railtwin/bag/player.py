@@ -135,7 +135,7 @@ class Player:
         with BagReader(self.path) as bag:  # fail early on a bad bag or unknown topics
             self.topics = dict(bag.topics)
             self.start_ns = bag.start_ns
-            self.end_ns = max(bag.start_ns, bag.end_ns - 1)  # rosbags' end time is exclusive
+            self.end_ns = bag.end_ns
         unknown = sorted(set(self.options.topics or ()) - set(self.topics))
         if unknown:
             msg = f'{self.path}: no topic {", ".join(unknown)} in the bag'

@@ -130,7 +130,9 @@ class BagReader:
     @property
     def end_ns(self) -> int:
         """Receive time of the last message (ns)."""
-        return int(self._require().end_time)
+        reader = self._require()
+        # rosbags reports the end as an exclusive bound (last time + 1 ns)
+        return max(int(reader.start_time), int(reader.end_time) - 1)
 
     def raw_messages(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, str, int, bytes]]:
         """(topic, msgtype, receive time ns, CDR bytes) in time order, streamed from the file."""
