@@ -122,3 +122,14 @@ def test_sigkill_loses_at_most_the_last_chunk(tmp_path: Path) -> None:
     with BagReader(tmp_path / 'fixed') as bag:
         firsts = [b.first_sample_index for _, b in bag.blocks()]
     assert firsts == [200 * k for k in range(len(firsts))]
+
+
+def test_unknown_type_needs_its_definition(tmp_path: Path) -> None:
+    with Recorder(tmp_path / 'rec') as rec:
+        with pytest.raises(BagError, match='unknown message type'):
+            rec.write('/x', 'acme_msgs/msg/Thing', 1, b'\0\1\0\0\7\0\0\0')
+        rec.add_topic('/x', 'acme_msgs/msg/Thing', msgdef='int32 value\n')
+        rec.write('/x', 'acme_msgs/msg/Thing', 1, b'\0\1\0\0\7\0\0\0')
+    with BagReader(tmp_path / 'rec') as bag:
+        (_, msgtype, _, msg) = next(bag.messages())
+    assert (msgtype, msg.value) == ('acme_msgs/msg/Thing', 7)

@@ -177,6 +177,21 @@ class Recorder:
         """Close cleanly."""
         self.close()
 
+    def add_topic(self, topic: str, msgtype: str, *, msgdef: str | None = None, type_hash: str = '') -> None:
+        """Register a topic ahead of its first message, optionally with its definition.
+
+        Args:
+            topic: Topic name.
+            msgtype: Message type (``pkg/msg/Name``).
+            msgdef: Full ros2msg definition (with dependencies) for a type the ROS 2 Jazzy
+                type store and railtwin_msgs do not know; looked up when None.
+            type_hash: RIHS01 hash that goes with ``msgdef``.
+
+        Raises:
+            BagError: Unknown type without a definition, or the topic has another type.
+        """
+        self._writer.add_topic(topic, msgtype, msgdef=msgdef, type_hash=type_hash)
+
     def write(
         self,
         topic: str,
