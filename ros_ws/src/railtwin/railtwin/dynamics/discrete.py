@@ -19,6 +19,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from railtwin.dynamics.modal import ComplexArray
+from railtwin.dynamics.model import FloatArray
 
 _SERIES = 0.05
 
@@ -31,11 +32,15 @@ class FohModes:
         a: exp(lambda h) (m,).
         g_prev: Weight of the previous input sample (m,).
         g_cur: Weight of the current input sample (m,).
+        num: lfilter numerators [g_cur, g_prev] per mode (m, 2).
+        den: lfilter denominators [1, -a] per mode (m, 2).
     """
 
     a: ComplexArray
     g_prev: ComplexArray
     g_cur: ComplexArray
+    num: ComplexArray
+    den: ComplexArray
 
     @classmethod
     def of(cls, lam: ComplexArray, h: float) -> FohModes:
@@ -48,12 +53,30 @@ class FohModes:
         zs = np.where(small, 1.0, z)
         closed = h * (a / zs - np.expm1(zs) / zs**2)
         phi2 = np.where(small, series, closed)
-        return cls(a=a, g_prev=phi2, g_cur=phi1 - phi2)
+        g_cur = phi1 - phi2
+        num = np.stack([g_cur, phi2], axis=1)
+        den = np.stack([np.ones_like(a), -a], axis=1)
+        return cls(a=a, g_prev=phi2, g_cur=g_cur, num=num, den=den)
 
     def run(self, r: ComplexArray, eta_prev: ComplexArray, r_prev: ComplexArray) -> ComplexArray:
         """Modal states at the samples of ``r`` (m, N), given the state and input of the sample before."""
         out = np.empty(r.shape, dtype=np.complex128)
         for k in range(r.shape[0]):
-            zi = [self.g_prev[k] * r_prev[k] + self.a[k] * eta_prev[k]]
-            out[k], _ = lfilter([self.g_cur[k], self.g_prev[k]], [1.0, -self.a[k]], r[k], zi=zi)
+            out[k] = self._one(k, r[k], eta_prev[k], r_prev[k])
         return out
+
+    def run_real(
+        self, r: ComplexArray, eta_prev: ComplexArray, r_prev: ComplexArray, out: FloatArray
+    ) -> None:
+        """As :meth:`run`, writing real parts to ``out[:m]`` and imaginary parts to ``out[m:]`` (2m, N)."""
+        m = r.shape[0]
+        for k in range(m):
+            eta = self._one(k, r[k], eta_prev[k], r_prev[k])
+            out[k] = eta.real
+            out[m + k] = eta.imag
+
+    def _one(self, k: int, r: ComplexArray, eta_prev: complex, r_prev: complex) -> ComplexArray:
+        zi = np.array([self.g_prev[k] * r_prev + self.a[k] * eta_prev])
+        eta, _ = lfilter(self.num[k], self.den[k], r, zi=zi)
+        result: ComplexArray = eta
+        return result

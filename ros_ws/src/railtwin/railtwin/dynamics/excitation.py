@@ -141,9 +141,13 @@ class _OorEvaluator:
     def basis(self, distance: FloatArray, speed: FloatArray) -> FloatArray:
         n = self.component.order
         arg = n * (self.theta0 + (distance - self.s0) / self.radius)
-        s, c = np.sin(arg), np.cos(arg)
+        out = np.empty((4, arg.size))
+        np.sin(arg, out=out[0])
+        np.cos(arg, out=out[1])
         rate = speed * (n / self.radius)
-        return np.stack([s, c, rate * c, rate * s])
+        np.multiply(rate, out[1], out=out[2])
+        np.multiply(rate, out[0], out=out[3])
+        return out
 
     def rebind(self, model: Model, distance: float) -> Evaluator:
         # The wheel angle is continuous across a change of rolling radius.

@@ -61,9 +61,7 @@ def default_excitation(preset: Preset, *, seed: int | None = 0) -> Excitation:
     )
     if profile is not None:
         text = (
-            f'ISO 8608 class {preset.text("irregularity.iso_class")}'
-            if spectrum == 'iso8608'
-            else spectrum
+            f'ISO 8608 class {preset.text("irregularity.iso_class")}' if spectrum == 'iso8608' else spectrum
         )
         parts.append((TrackIrregularity(profile, text), f'{text} irregularity, seed {seed}'))
     return Excitation(tuple(p for p, _ in parts), tuple(d for _, d in parts))

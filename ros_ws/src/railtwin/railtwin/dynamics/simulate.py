@@ -112,36 +112,51 @@ class _Bound:
     form: ModalForm
     foh: FohModes
     evaluators: tuple[Evaluator, ...]
-    G: tuple[ComplexArray, ...]
+    G: tuple[FloatArray, ...]
     D: tuple[FloatArray, ...]
-    Y: ComplexArray
+    Y: FloatArray
     static: FloatArray
+    YD: FloatArray
 
     @classmethod
     def of(cls, model: Model, evaluators: tuple[Evaluator, ...], h: float) -> _Bound:
         form = modal_form(model)
         n = len(model.dofs)
         S = model.output_matrix()
-        Y = np.asarray(S @ ((form.V * (form.lam * form.weight))[n:, :]), dtype=np.complex128)
+        Y = S @ ((form.V * (form.lam * form.weight))[n:, :])
         D_all = S @ form.B[n:, :]
         WB = form.W @ form.B
+        # Real arithmetic in the hot path: stacked [Re; Im] input maps and [Re, -Im] output maps.
+        D = tuple(D_all @ e.matrix for e in evaluators)
+        Ys = np.hstack([Y.real, -Y.imag])
         return cls(
             model=model,
             form=form,
             foh=FohModes.of(form.lam, h),
             evaluators=evaluators,
-            G=tuple(WB @ e.matrix for e in evaluators),
-            D=tuple(D_all @ e.matrix for e in evaluators),
-            Y=Y,
+            G=tuple(np.vstack([(WB @ e.matrix).real, (WB @ e.matrix).imag]) for e in evaluators),
+            D=D,
+            Y=Ys,
             static=np.linalg.solve(model.K, model.gravity_load()),
+            YD=np.hstack([Ys, *D]),
         )
 
     def modal_input(self, basis: list[FloatArray]) -> ComplexArray:
+        """Modal inputs r (m, N) of the basis signals."""
         m = self.form.lam.size
-        r = np.zeros((m, basis[0].shape[1] if basis else 0), dtype=np.complex128)
-        for g, b in zip(self.G, basis, strict=True):
-            r += g @ b
+        n = basis[0].shape[1] if basis else 0
+        r = np.zeros((m, n), dtype=np.complex128)
+        if basis:
+            stacked = self.G[0] @ basis[0]
+            for g, b in zip(self.G[1:], basis[1:], strict=True):
+                stacked += g @ b
+            r.real, r.imag = stacked[:m], stacked[m:]
         return r
+
+    def outputs(self, stacked: FloatArray) -> FloatArray:
+        """Output accelerations (n_outputs, N) of [Re eta; Im eta; basis...] stacked (2m + n_b, N)."""
+        y: FloatArray = self.YD @ stacked
+        return y
 
     def quasi_static(self, basis: list[FloatArray]) -> ComplexArray:
         """Modal state of the static response to the inputs of the first sample."""
@@ -236,22 +251,29 @@ class Simulator:
             if basis
             else np.zeros((bound.form.lam.size, n_samples), dtype=np.complex128)
         )
-        eta = np.empty_like(r)
+        m = bound.form.lam.size
+        # One array holds the modal states [Re; Im] and the basis signals: one product gives y.
+        stacked = np.empty((bound.YD.shape[1], n_samples))
+        states = stacked[: 2 * m]
+        row = 2 * m
+        for b in basis:
+            stacked[row : row + b.shape[0]] = b
+            row += b.shape[0]
         if self._eta is None:
-            eta0 = bound.quasi_static(basis) if basis else np.zeros(bound.form.lam.size, dtype=np.complex128)
-            eta[:, 0] = eta0
+            eta0 = bound.quasi_static(basis) if basis else np.zeros(m, dtype=np.complex128)
+            states[:m, 0], states[m:, 0] = eta0.real, eta0.imag
             if n_samples > 1:
-                eta[:, 1:] = bound.foh.run(r[:, 1:], eta0, r[:, 0])
+                bound.foh.run_real(r[:, 1:], eta0, r[:, 0], states[:, 1:])
         else:
-            eta = bound.foh.run(r, self._eta, self._r_last)
-        y = np.real(bound.Y @ eta)
-        for d, b in zip(bound.D, basis, strict=True):
-            y += d @ b
+            bound.foh.run_real(r, self._eta, self._r_last, states)
+        y = bound.outputs(stacked)
         std = self._noise_std()
         if std > 0.0:
             y += std * self._rng.standard_normal(y.shape)
-        block = SimBlock(self._index, self.sample_rate, t, s, v, self.outputs, np.ascontiguousarray(y.T))
-        self._eta, self._r_last = eta[:, -1].copy(), r[:, -1].copy()
+        # accel is (N, n_outputs) as a transposed view: each output column is contiguous.
+        block = SimBlock(self._index, self.sample_rate, t, s, v, self.outputs, y.T)
+        self._eta = states[:m, -1] + 1j * states[m:, -1]
+        self._r_last = r[:, -1].copy()
         self._b_last = [b[:, -1:].copy() for b in basis]
         self._index += n_samples
         self._distance, self._speed = float(s[-1]), float(v[-1])
