@@ -130,6 +130,8 @@ def test_the_start_of_a_cut_chunk_is_salvaged(tmp_path: Path) -> None:
     report = recover(tmp_path / 'cut.mcap', tmp_path / 'fixed')
     assert report.lost_records == 1
     assert 100 < report.saved_messages < 400
+    # all messages have the same size: the estimate of the rest of the cut chunk is exact
+    assert report.estimated_lost_messages == 400 - report.saved_messages
     with BagReader(tmp_path / 'fixed') as bag:
         saved = [b for _, b in bag.blocks()]
     assert all(b.equals(block(b.first_sample_index)) for b in saved)

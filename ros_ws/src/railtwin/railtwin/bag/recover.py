@@ -11,6 +11,7 @@ zstd decompresses a cut stream as far as it goes.
 
 from __future__ import annotations
 
+import math
 import struct
 import zlib
 from collections.abc import Iterator
@@ -50,6 +51,10 @@ class RecoverReport:
         saved_messages: Messages written to the new bag.
         saved_by_topic: The same, per topic.
         lost_records: Incomplete records at the end of the file (a cut message or chunk).
+        estimated_lost_messages: Messages of the cut chunk that could not be decoded,
+            estimated from its uncompressed size and the mean size of its messages that could
+            (None when nothing is known). A chunk still in the recorder's memory when it was
+            killed never reached the file and is not counted.
         corrupt_records: Complete records (mostly chunks) whose CRC, compression or fields
             failed (skipped).
         orphan_messages: Messages whose channel or schema was never seen (skipped).
@@ -66,6 +71,7 @@ class RecoverReport:
     orphan_messages: int = 0
     truncated: bool = True
     unread_bytes: int = 0
+    estimated_lost_messages: int | None = 0
 
     def to_dict(self) -> dict[str, object]:
         """The report as plain data."""
@@ -99,6 +105,7 @@ class _Salvager:
         self.schemas: dict[int, Schema] = {}
         self.channels: dict[int, Channel] = {}
         self.custom_data: dict[str, str] = {}
+        self._saved_bytes = 0
 
     def top_level(self, f: BinaryIO, size: int) -> None:
         while True:
@@ -158,6 +165,7 @@ class _Salvager:
         self._inner(data, complete=True)
 
     def _partial_chunk(self, body: bytes) -> None:
+        self.report.estimated_lost_messages = None
         try:
             chunk = Chunk.read(ReadDataStream(BytesIO(body)))
         except (McapError, struct.error, UnicodeDecodeError):
@@ -171,15 +179,30 @@ class _Salvager:
             data = chunk.data
         else:
             return
-        self._inner(data, complete=False)
+        before = self.report.saved_messages
+        used = self._inner(data, complete=False)
+        saved = self.report.saved_messages - before
+        mean = used / saved if saved else self._mean_message
+        if mean:
+            self.report.estimated_lost_messages = math.ceil(max(chunk.uncompressed_size - used, 0) / mean)
 
-    def _inner(self, data: bytes, *, complete: bool) -> None:
+    def _inner(self, data: bytes, *, complete: bool) -> int:
+        """Parse the records of a chunk's data; returns the bytes of the complete ones."""
+        used = 0
         for opcode, body in _frames(data):
             if body is None:
                 if complete:
                     self.report.corrupt_records += 1
-                return
+                return used
             self._record(opcode, body)
+            used += _FRAME.size + len(body)
+        return used
+
+    @property
+    def _mean_message(self) -> float:
+        """Mean size of a message record saved so far (bytes), 0 when none."""
+        n = self.report.saved_messages
+        return self._saved_bytes / n if n else 0.0
 
     def _message(self, message: Message) -> None:
         channel = self.channels.get(message.channel_id)
@@ -195,6 +218,7 @@ class _Salvager:
             channel.topic, msgtype, message.log_time, message.data, publish_time_ns=message.publish_time
         )
         self.report.saved_messages += 1
+        self._saved_bytes += _FRAME.size + 22 + len(message.data)  # 22: message record header
         self.report.saved_by_topic[channel.topic] = self.report.saved_by_topic.get(channel.topic, 0) + 1
 
 

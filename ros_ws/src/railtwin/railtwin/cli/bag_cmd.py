@@ -110,6 +110,10 @@ def run_recover(args: argparse.Namespace) -> int:
     for topic, n in sorted(report.saved_by_topic.items()):
         w(f'  {topic}: {n}\n')
     state = 'cut (no footer)' if report.truncated else 'complete'
+    lost = report.estimated_lost_messages
+    about = 'an unknown number of' if lost is None else f'about {lost}'
+    if report.lost_records:
+        w(f'could not save {about} message(s) of the incomplete last chunk\n')
     w(
         f'not saved: {report.lost_records} incomplete trailing record(s), {report.corrupt_records} corrupt '
         f'record(s), {report.orphan_messages} message(s) without channel/schema; '
