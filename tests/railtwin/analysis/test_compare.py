@@ -76,6 +76,8 @@ def test_channels_the_twin_does_not_model_are_not_compared() -> None:
         assert math.isnan(r.coherence)
         assert r.windows > 0
     assert all(r.modelled for r in rows if r.channel != 31)
+    # the other channels still pair up although the twin's blocks have fewer columns
+    assert all(r.coherence > 0.99 for r in rows if r.channel == 33 and r.windows >= 5)
 
 
 def test_coherence_from_segments_equals_scipy_coherence() -> None:

@@ -171,7 +171,7 @@ class Comparison:
                 mine.popitem(last=False)
             return
         meas, twin = (res, partner) if source == 'measured' else (partner, res)
-        if meas.seg.shape != twin.seg.shape:
+        if meas.seg.shape[:2] != twin.seg.shape[:2]:
             return
         for j, ch in enumerate(meas.channels):
             if ch not in twin.channels:

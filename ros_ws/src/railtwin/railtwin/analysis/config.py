@@ -130,6 +130,10 @@ class DetectorConfig:
             exp(-(6 * 1.177)^2 / 2) = 1.6e-11 per line.
         peaks_per_window: Strongest peaks per channel and window kept as evidence.
         min_speed: Slower windows are not used for speed-related evidence (m/s).
+        max_speed_spread: Windows whose speed varies by more than this fraction of its mean
+            are not used as evidence (1): while the vehicle accelerates, a line sweeps through
+            the window and, where its amplitude changes fast (a resonance), the spectral peak
+            no longer sits at the frequency of the mean speed.
         line_tolerance: Relative half-width of a line in wavelength or frequency (1).
         min_speed_ratio: v_max / v_min a line needs before it counts as seen at several
             speeds (1).
@@ -157,6 +161,7 @@ class DetectorConfig:
     peak_snr: float = 6.0
     peaks_per_window: int = 3
     min_speed: float = 1.0
+    max_speed_spread: float = 0.1
     line_tolerance: float = 0.02
     min_speed_ratio: float = 1.15
     wavelength_systematic: float = 0.01
@@ -182,6 +187,7 @@ class DetectorConfig:
             'peaks_per_window': self.peaks_per_window >= 1,
             'line_tolerance': 0 < self.line_tolerance < 0.2,  # noqa: PLR2004
             'min_speed_ratio': self.min_speed_ratio > 1,
+            'max_speed_spread': self.max_speed_spread > 0,
             'wavelength_systematic': 0 <= self.wavelength_systematic < 0.5,  # noqa: PLR2004
             'max_z': self.max_z > 0,
             'undecided_ratio': 0 < self.undecided_ratio < 1,

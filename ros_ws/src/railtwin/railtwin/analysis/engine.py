@@ -270,7 +270,8 @@ class Analyzer:
             peak_count=self.config.detector.peaks_per_window,
         )
         self._pending[(source, location, band.name)] = res
-        if source in self.config.detect_sources:
+        steady = not speed.spread > self.config.detector.max_speed_spread  # NaN (no odometry) passes
+        if source in self.config.detect_sources and steady:
             self._stores[(source, band.name)].add(self._records(res, location))
         self._accumulate(source, location, res)
         self.comparison.add(source, location, res)

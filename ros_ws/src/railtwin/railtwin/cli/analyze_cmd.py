@@ -1,0 +1,333 @@
+"""``railtwin analyze BAG``: detections, root cause and measured-vs-twin comparison of a bag.
+
+The bag's ``/measured/<location>/accel`` blocks and ``/measured/odom`` go through the same
+:class:`~railtwin.analysis.engine.Analyzer` a node uses. The twin comes from ``/sim/...``
+topics of the same bag, or of ``--against SIMBAG``; ``--twin PRESET`` takes the natural modes,
+the rolling radius and the track spacings from the dynamics core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import math
+from collections.abc import Iterator
+from contextlib import ExitStack
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from railtwin.analysis.config import DEFAULT_TRACK_SPACINGS, AnalysisConfig, DetectorConfig
+from railtwin.analysis.detectors import ModeLike
+from railtwin.analysis.engine import Analyzer
+from railtwin.bag.codec import block_from_msg, odom_from_msg
+from railtwin.bag.reader import BagReader
+from railtwin.blocks import NS_PER_S
+from railtwin.cli.common import add_json_flag, print_json, print_table
+from railtwin.cli.progress import progress
+from railtwin.errors import BagError, RailtwinError
+from railtwin.layout import load_layout
+from railtwin.topics import ACCEL_BLOCK_TYPE, ODOMETRY_TYPE, odom_topic, parse_accel_topic
+
+ORDER = 60
+KMH = 3.6
+#: The detectors are evaluated every this much data time (s).
+POLL_S = 1.0
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add the subcommand."""
+    p = sub.add_parser('analyze', help='find what excites the vibration in a bag and compare with the twin')
+    p.add_argument('bag', metavar='BAG', help='rosbag2 bag folder with /measured/<location>/accel blocks')
+    p.add_argument(
+        '--twin', metavar='PRESET', help='take modes, rolling radius and track spacings from a preset'
+    )
+    p.add_argument(
+        '--set', dest='overrides', metavar='KEY=VALUE', action='append', default=[], help='preset override'
+    )
+    p.add_argument('--against', metavar='SIMBAG', help='bag with the twin streams (/sim/<location>/accel)')
+    p.add_argument('--report', metavar='DIR', help='write PNG plots and index.html into DIR')
+    p.add_argument('--location', action='append', default=[], metavar='L', help='analyse only this location')
+    p.add_argument(
+        '--rolling-radius', type=float, metavar='M', help='rolling radius (m); overrides the preset'
+    )
+    p.add_argument(
+        '--spacing',
+        action='append',
+        default=[],
+        metavar='NAME=M',
+        help='periodic track spacing (m); repeatable; default: the preset or ribs/beams/sleepers/joints',
+    )
+    p.add_argument(
+        '--wavelength-uncertainty',
+        type=float,
+        default=DetectorConfig().wavelength_systematic,
+        metavar='FRACTION',
+        help='relative systematic uncertainty of a wavelength (speed calibration, radius); default 0.01',
+    )
+    add_json_flag(p)
+    p.set_defaults(func=run)
+
+
+@dataclass
+class _Twin:
+    modes: tuple[ModeLike, ...] = ()
+    rolling_radius: float | None = None
+    spacings: dict[str, float] = field(default_factory=dict)
+    description: str = 'none'
+
+
+def _from_preset(name: str, overrides: list[str]) -> _Twin:
+    """Modes, rolling radius and spacings of a preset (the dynamics core imported only here)."""
+    try:
+        from railtwin.dynamics import (  # noqa: PLC0415  # optional: only for --twin
+            build_model,
+            load_preset,
+            modal_analysis,
+            rolling_radius,
+        )
+
+        preset = load_preset(name, overrides)
+        modes = tuple(modal_analysis(build_model(preset)))
+        radius = float(rolling_radius(preset))
+        spacings = dict(preset.track_spacings())
+    except (ImportError, AttributeError) as err:
+        msg = f'--twin {name}: the dynamics core is not available ({err})'
+        raise RailtwinError(msg) from err
+    return _Twin(modes, radius, spacings, f'preset {name}')
+
+
+def _parse_spacings(items: list[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition('=')
+        try:
+            spacing = float(value)
+        except ValueError:
+            spacing = math.nan
+        if not sep or not name or not spacing > 0:
+            msg = f'--spacing {item!r}: expected NAME=METRES with METRES > 0, e.g. ribs=1.6'
+            raise RailtwinError(msg)
+        out[name] = spacing
+    return out
+
+
+def _block_topics(reader: BagReader, source: str, locations: list[str]) -> list[str]:
+    topics = []
+    for topic, msgtype in reader.topics.items():
+        parsed = parse_accel_topic(topic)
+        wanted = parsed is not None and parsed[0] == source and (not locations or parsed[1] in locations)
+        if msgtype == ACCEL_BLOCK_TYPE and wanted:
+            topics.append(topic)
+    return sorted(topics)
+
+
+def _events(reader: BagReader, topics: list[str]) -> Iterator[tuple[int, str, str, Any]]:
+    for topic, msgtype, t, msg in reader.messages(topics):
+        yield t, topic, msgtype, msg
+
+
+def run(args: argparse.Namespace) -> int:  # noqa: C901  # the command's one flow
+    """Analyse the bag; print detections, root cause, comparison and data quality."""
+    layout = load_layout()
+    for loc in args.location:
+        layout.at(loc)  # unknown location: one-line LayoutError
+    if not 0 <= args.wavelength_uncertainty < 0.5:  # noqa: PLR2004
+        msg = f'--wavelength-uncertainty {args.wavelength_uncertainty}: must be in [0, 0.5)'
+        raise RailtwinError(msg)
+    twin = _from_preset(args.twin, args.overrides) if args.twin else _Twin()
+    if args.overrides and not args.twin:
+        msg = '--set needs --twin PRESET'
+        raise RailtwinError(msg)
+    radius = args.rolling_radius if args.rolling_radius is not None else twin.rolling_radius
+    spacings = _parse_spacings(args.spacing) or twin.spacings or dict(DEFAULT_TRACK_SPACINGS)
+    config = AnalysisConfig(
+        detector=replace(DetectorConfig(), wavelength_systematic=args.wavelength_uncertainty)
+    )
+    analyzer = Analyzer(config, layout, modes=twin.modes, rolling_radius=radius, track_spacings=spacings)
+    with ExitStack() as stack:
+        main = stack.enter_context(BagReader(args.bag))
+        measured = _block_topics(main, 'measured', args.location)
+        if not measured:
+            where = f' for location(s) {", ".join(args.location)}' if args.location else ''
+            msg = f'{args.bag}: no /measured/<location>/accel block topics{where}'
+            raise BagError(msg)
+        if args.location:
+            have = {parse_accel_topic(t)[1] for t in measured}  # type: ignore[index]
+            missing = [loc for loc in args.location if loc not in have]
+            if missing:
+                msg = f'{args.bag}: no block topic for location(s) {", ".join(missing)}'
+                raise BagError(msg)
+        odom = odom_topic('measured')
+        main_topics = measured + ([odom] if main.topics.get(odom) == ODOMETRY_TYPE else [])
+        streams = [_events(main, main_topics)]
+        sim_reader = main
+        if args.against:
+            sim_reader = stack.enter_context(BagReader(args.against))
+        sim_topics = _block_topics(sim_reader, 'sim', args.location)
+        if args.against and not sim_topics:
+            msg = f'{args.against}: no /sim/<location>/accel block topics'
+            raise BagError(msg)
+        sim_odom = odom_topic('sim')
+        if sim_reader.topics.get(sim_odom) == ODOMETRY_TYPE:
+            sim_topics = [*sim_topics, sim_odom]
+        if sim_topics:
+            streams.append(_events(sim_reader, sim_topics))
+        if args.against:
+            twin.description = f'{twin.description}; streams from {args.against}'
+        elif sim_topics:
+            twin.description = f'{twin.description}; streams from the /sim topics of the bag'
+        counts = main.message_counts
+        total = sum(counts.get(t, 0) for t in main_topics) + sum(
+            sim_reader.message_counts.get(t, 0) for t in sim_topics
+        )
+        _feed(analyzer, heapq.merge(*streams, key=lambda e: e[0]), total, args)
+    return _print(args, analyzer, twin, radius, spacings)
+
+
+def _feed(
+    analyzer: Analyzer, events: Iterator[tuple[int, str, str, Any]], total: int, args: argparse.Namespace
+) -> None:
+    next_poll: int | None = None
+    with progress(total, desc='analyze', unit='msg', enabled=None if not args.json else False) as bar:
+        for t, topic, msgtype, msg in events:
+            bar.update(1)
+            if msgtype == ODOMETRY_TYPE:
+                analyzer.feed_odom(topic.strip('/').split('/')[0], odom_from_msg(msg))
+                continue
+            block = block_from_msg(msg, topic=f'{args.bag}:{topic}')
+            parsed = parse_accel_topic(topic)
+            assert parsed is not None  # only block topics are read
+            analyzer.feed_block(parsed[0], block)
+            if next_poll is None:
+                next_poll = t + round(POLL_S * NS_PER_S)
+            if t >= next_poll:
+                analyzer.poll(t)
+                next_poll += round(POLL_S * NS_PER_S)
+    analyzer.poll()
+
+
+def _fmt_speed(lo: float, hi: float) -> str:
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return '-'
+    return f'{lo * KMH:.0f}-{hi * KMH:.0f}'
+
+
+def _print(
+    args: argparse.Namespace, an: Analyzer, twin: _Twin, radius: float | None, spacings: dict[str, float]
+) -> int:
+    findings = sorted(an.bank.all_findings(), key=lambda f: (f.source, f.state != 'active', -f.confidence))
+    roots = an.bank.root_causes()
+    rows = an.comparison.rows() if any(s == 'sim' for s, _ in an.streams()) else []
+    quality = an.quality()
+    if args.report:
+        from railtwin.analysis.report import ReportInput, write_report  # noqa: PLC0415  # matplotlib only here
+
+        write_report(
+            Path(args.report),
+            an,
+            ReportInput(
+                f'railtwin analyze {Path(args.bag).name}',
+                str(args.bag),
+                twin.description,
+                findings,
+                roots,
+                rows,
+                quality,
+            ),
+        )
+    if args.json:
+        print_json(
+            {
+                'bag': str(args.bag),
+                'twin': twin.description,
+                'rolling_radius_m': radius,
+                'track_spacings_m': spacings,
+                'modes': [
+                    {'frequency_hz': m.frequency_hz, 'kind': m.kind, 'label': m.label} for m in twin.modes
+                ],
+                'findings': [f.as_dict() for f in findings],
+                'root_causes': {s: rc.as_dict() for s, rc in roots.items()},
+                'comparison': [r.as_dict() for r in rows],
+                'not_modelled': sorted({r.channel for r in rows if not r.modelled}),
+                'quality': quality,
+                'report': args.report,
+            }
+        )
+        return 0
+    print(f'bag {args.bag}; twin: {twin.description}; rolling radius {radius} m; spacings {spacings}')
+    print('\nDetections')
+    print_table(
+        ['source', 'kind', 'state', 'label', 'f (Hz)', 'lambda (m)', 'order', 'km/h', 'channels', 'conf'],
+        [
+            [
+                f.source,
+                f.kind,
+                f.state,
+                f.label,
+                round(f.frequency, 3),
+                round(f.wavelength, 4) if math.isfinite(f.wavelength) else '-',
+                round(f.order, 3) if math.isfinite(f.order) else '-',
+                _fmt_speed(f.speed_min, f.speed_max),
+                ','.join(str(c) for c in f.channels),
+                round(f.confidence, 2),
+            ]
+            for f in findings
+        ],
+    )
+    print('\nRoot cause')
+    for source, rc in roots.items():
+        print(f'  {source}: {rc.verdict}: {rc.summary}')
+    if not roots:
+        print('  no speed line with enough evidence')
+    if rows:
+        print('\nMeasured vs twin (dominant frequency per speed band, as seed 000 Table 3)')
+        modelled = [r for r in rows if r.modelled]
+        print_table(
+            [
+                'ch',
+                'location',
+                'axis',
+                'km/h',
+                'twin Hz',
+                'measured Hz',
+                'amp ratio',
+                'RMS ratio',
+                'coherence',
+                'windows',
+            ],
+            [
+                [
+                    r.channel,
+                    r.location,
+                    r.axis,
+                    _fmt_speed(r.speed_low, r.speed_high),
+                    round(r.twin_dominant_frequency, 3),
+                    round(r.measured_dominant_frequency, 3),
+                    round(r.amplitude_ratio, 3),
+                    round(r.rms_ratio, 3),
+                    round(r.coherence, 3),
+                    r.windows,
+                ]
+                for r in modelled
+            ],
+        )
+        missing = sorted({r.channel for r in rows if not r.modelled})
+        if missing:
+            print(f'not modelled by the twin (not compared): channels {", ".join(map(str, missing))}')
+    print('\nData quality')
+    troubled = {
+        name: q
+        for name, q in quality.items()
+        if any(v for k, v in q.items() if k not in {'blocks', 'samples'})
+    }
+    for name, q in troubled.items():
+        print(
+            f'  {name}: '
+            + ', '.join(f'{k} {v}' for k, v in q.items() if v and k not in {'blocks', 'samples'})
+        )
+    if not troubled:
+        print(f'  {len(quality)} stream(s), no gaps, NaN, clipping or time jumps')
+    if args.report:
+        print(f'\nreport: {Path(args.report) / "index.html"}')
+    return 0
