@@ -221,3 +221,16 @@ def test_replay_into_the_recorder_reproduces_the_reference_bag(tmp_path: Path) -
     with BagReader(ref) as a, BagReader(tmp_path / 'copy') as b:
         assert a.message_counts == b.message_counts
         assert all(x == y for x, y in zip(a.raw_messages(), b.raw_messages(), strict=True))
+
+
+def test_pause_and_resume_from_another_thread_in_real_time(bag: Path) -> None:
+    player = Player(bag, PlayerOptions(rate=10.0, topics=(MID,), clock_rate=20.0))
+    threading.Timer(0.05, player.pause).start()
+    threading.Timer(0.35, player.resume).start()
+    t0 = time.monotonic()
+    events = list(player.play())
+    elapsed = time.monotonic() - t0
+    assert len(_messages(events)) == N_BLOCKS
+    assert 0.19 + 0.3 - 0.02 < elapsed < 0.19 + 0.3 + 0.4  # 1.9 s of bag at 10x, plus 0.3 s paused
+    frozen = [e.stamp_ns for e in events if e.kind == 'clock' and 0.1 < e.deadline - t0 < 0.3]
+    assert len(set(frozen)) == 1  # the clock stood still while paused
