@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Detection.msg"
   "msg/ComparisonRow.msg"
   "msg/Comparison.msg"
+  "srv/SetRate.srv"
   DEPENDENCIES std_msgs
 )
 

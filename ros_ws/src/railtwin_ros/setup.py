@@ -24,6 +24,7 @@ setup(
             'synthetic_source = railtwin_ros.synthetic_source:main',
             'topic_monitor = railtwin_ros.topic_monitor:main',
             'record = railtwin_ros.record:main',
+            'replay = railtwin_ros.replay:main',
         ],
     },
 )

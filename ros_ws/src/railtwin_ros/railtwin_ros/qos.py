@@ -6,7 +6,8 @@
 - ``sensor_data``: BEST_EFFORT, KEEP_LAST, shallow; the usual profile of live sensor drivers, for
   monitoring where the newest data matters more than completeness. Loss shows up as gaps in
   ``first_sample_index``, which the consumers count.
-- ``/clock``: BEST_EFFORT, KEEP_LAST 1 (what rclpy's time source subscribes with).
+- ``/clock`` (publisher): RELIABLE, KEEP_LAST 1. rclpy's time source subscribes BEST_EFFORT,
+  other tools RELIABLE; a reliable publisher serves both, and depth 1 never queues old time.
 - ``/diagnostics``: RELIABLE, KEEP_LAST 10 (what diagnostic aggregators expect).
 - Analysis outputs: RELIABLE, TRANSIENT_LOCAL for detections (late joiners see the active
   findings), VOLATILE for spectra.
@@ -46,7 +47,7 @@ def stream_qos(kind: str, depth: int = RELIABLE_DEPTH) -> QoSProfile:
     raise ValueError(msg)
 
 
-CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=1)
+CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1)
 DIAGNOSTICS_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10
 )

@@ -1,0 +1,161 @@
+"""``replay``: play a rosbag2 bag (MCAP or sqlite3) as topics, the twin's ``ros2 bag play``.
+
+The ROS-free :class:`railtwin.bag.player.Player` schedules the messages with the timing of the
+recorded stamps; this node publishes them as they fall due (serialized, no decoding), publishes
+the bag time on ``/clock`` between them, and offers the controls of ``ros2 bag play``:
+services ``~/pause``, ``~/resume``, ``~/toggle_paused`` (std_srvs/Trigger) and ``~/set_rate``
+(railtwin_msgs/SetRate); the ``rate`` parameter can be changed while playing too. It ends by
+itself at the end of the bag unless ``loop`` is set.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+from typing import Any
+
+from railtwin.bag.player import Player, PlayerOptions
+from railtwin.errors import RailtwinError
+from railtwin_msgs.srv import SetRate
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+
+from railtwin_ros.convert import time_msg
+from railtwin_ros.lifecycle import finish, run_node
+from railtwin_ros.msgtypes import message_class
+from railtwin_ros.params import ParamSpec, declare
+from railtwin_ros.qos import CLOCK_QOS, STREAM_QOS, stream_qos
+
+SPECS = (
+    ParamSpec('bag', '', 'bag folder to play (MCAP or sqlite3 rosbag2)', read_only=True),
+    ParamSpec('rate', 1.0, 'playback rate, a multiple of real time', minimum=1e-3, maximum=1000.0),
+    ParamSpec('loop', default=False, description='start again at the end of the bag', read_only=True),
+    ParamSpec('start_offset', 0.0, 'start this many seconds into the bag (s)', minimum=0.0, read_only=True),
+    ParamSpec('topics', [''], 'topics to play (empty: all)', read_only=True),
+    ParamSpec('remap', [''], 'output names, each "from:=to"', read_only=True),
+    ParamSpec(
+        'clock', 100.0, 'publish the bag time on /clock at this rate (Hz of wall time; 0: off)', minimum=0.0
+    ),
+    ParamSpec('start_paused', default=False, description='begin paused (~/resume starts)', read_only=True),
+    ParamSpec(
+        'delay', 1.0, 'wall time to wait before playing, for discovery (s)', minimum=0.0, read_only=True
+    ),
+    ParamSpec('qos', 'reliable', 'QoS of the played topics', choices=STREAM_QOS, read_only=True),
+)
+
+
+def _remaps(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in (i for i in items if i):
+        src, sep, dst = item.partition(':=')
+        if not sep or not src or not dst:
+            msg = f'parameter remap: {item!r} is not of the form from:=to'
+            raise RailtwinError(msg)
+        out[src] = dst
+    return out
+
+
+class ReplayNode(Node):
+    """Publishes the messages of a bag on time, and its clock."""
+
+    def __init__(self) -> None:
+        super().__init__('replay')
+        p = declare(self, SPECS)
+        if not p['bag']:
+            msg = 'parameter bag: give the bag folder to play, e.g. -p bag:=bags/reference_suspended_monorail'
+            raise RailtwinError(msg)
+        options = PlayerOptions(
+            topics=tuple(t for t in p['topics'] if t) or None,
+            remap=_remaps(p['remap']),
+            start_offset=float(p['start_offset']),
+            rate=float(p['rate']),
+            loop=bool(p['loop']),
+            start_paused=bool(p['start_paused']),
+            clock_rate=float(p['clock']),
+        )
+        self._player = Player(p['bag'], options)
+        qos = stream_qos(p['qos'])
+        self._pubs: dict[str, Any] = {}
+        for topic, msgtype in self._player.topics.items():
+            if options.topics is None or topic in options.topics:
+                out = options.remap.get(topic, topic)
+                self._pubs[out] = self.create_publisher(message_class(msgtype), out, qos)
+        self._clock_pub = self.create_publisher(Clock, '/clock', CLOCK_QOS)
+        self.create_service(Trigger, '~/pause', self._pause)
+        self.create_service(Trigger, '~/resume', self._resume)
+        self.create_service(Trigger, '~/toggle_paused', self._toggle)
+        self.create_service(SetRate, '~/set_rate', self._set_rate)
+        self.add_on_set_parameters_callback(self._on_set)
+        self.published = 0
+        self._thread = threading.Thread(target=self._play, daemon=True)
+        self._start_timer = self.create_timer(float(p['delay']), self._start)
+        self.get_logger().info(
+            f'playing {p["bag"]}: {len(self._pubs)} topics at {options.rate}x'
+            + (' (paused)' if options.start_paused else '')
+        )
+
+    def _start(self) -> None:
+        self._start_timer.cancel()
+        self._thread.start()
+
+    def _play(self) -> None:
+        try:
+            for event in self._player.play():
+                if event.kind == 'message':
+                    self._pubs[event.topic].publish(event.data)
+                    self.published += 1
+                elif event.kind == 'clock':
+                    self._clock_pub.publish(Clock(clock=time_msg(event.stamp_ns)))
+                else:
+                    self.get_logger().info(f'loop {event.iteration}: back to the start of the bag')
+        except RailtwinError as err:
+            self.get_logger().error(str(err))
+            finish(self, 2)
+            return
+        self.get_logger().info(f'end of bag: {self.published} messages published')
+        finish(self)
+
+    def _pause(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        self._player.pause()
+        res.success, res.message = True, 'paused'
+        return res
+
+    def _resume(self, _req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        self._player.resume()
+        res.success, res.message = True, 'playing'
+        return res
+
+    def _toggle(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        return self._resume(req, res) if self._player.paused else self._pause(req, res)
+
+    def _set_rate(self, req: SetRate.Request, res: SetRate.Response) -> SetRate.Response:
+        try:
+            self._player.set_rate(req.rate)
+        except RailtwinError as err:
+            res.success, res.message = False, str(err)
+        else:
+            res.success, res.message = True, f'rate {req.rate}'
+        return res
+
+    def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        for param in params:
+            if param.name == 'rate':
+                reason = SPECS[1].check(param.value)
+                if reason is not None:
+                    return SetParametersResult(successful=False, reason=reason)
+                self._player.set_rate(float(param.value))
+        return SetParametersResult(successful=True)
+
+    def close(self) -> None:
+        """Stop the player thread."""
+        self._player.stop()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run railtwin_ros replay``."""
+    sys.exit(run_node(ReplayNode, args))

@@ -1,0 +1,110 @@
+"""The replay node plays the bundled (SYNTHETIC) reference bag: every block, in order, on time.
+
+Real processes over DDS from the colcon install tree; the test process itself is an rclpy
+client for the clock and the pause/resume/set_rate services.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+import rclpy
+from railtwin.bag import BagReader
+from railtwin.blocks import NS_PER_S
+from railtwin_msgs.srv import SetRate
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+
+from tests.conftest import ROOT, RosRun, last_json
+
+BAG = ROOT / 'bags' / 'suspended_monorail_reference'
+
+
+def _expected(offset_s: float) -> dict[str, list[int]]:
+    with BagReader(BAG) as bag:
+        start = bag.start_ns + round(offset_s * NS_PER_S)
+        out: dict[str, list[int]] = {}
+        for topic, block in bag.blocks():
+            if block.stamp_ns >= start:
+                out.setdefault(topic, []).append(block.next_index)
+    return out
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize(('rate', 'offset'), [(1.0, 145.0), (20.0, 100.0)])
+def test_every_block_arrives_in_order_with_the_recorded_stamps(
+    ros: RosRun, rate: float, offset: float
+) -> None:
+    expected = _expected(offset)
+    topics = sorted(expected)
+    monitor = ros.start('railtwin_ros', 'topic_monitor', topics=topics, timeout=3.0, quiet=True)
+    replay = ros.start('railtwin_ros', 'replay', bag=str(BAG), rate=rate, start_offset=offset, delay=1.5)
+    ros.finish(replay, timeout=60)
+    summary = last_json(ros.finish(monitor))
+    assert summary['silent_topics'] == []
+    for topic in topics:
+        counts = summary['topics'][topic]  # type: ignore[index]
+        assert counts['blocks'] == len(expected[topic]), topic
+        assert counts['next_index'] == expected[topic][-1], topic
+        assert counts['lost_samples'] == 0
+        assert counts['repeats'] == 0
+        assert counts['stamp_errors'] == 0  # stamps = recorded first stamp + index / rate
+
+
+@pytest.fixture
+def client(ros: RosRun) -> Iterator[Node]:
+    import os  # noqa: PLC0415
+
+    os.environ.update({k: ros.env[k] for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')})
+    rclpy.init()
+    node = rclpy.create_node('replay_test_client')
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def _call(node: Node, srv_type: type, name: str, request: object) -> object:
+    cli = node.create_client(srv_type, name)
+    assert cli.wait_for_service(timeout_sec=10.0), name
+    future = cli.call_async(request)
+    rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)
+    return future.result()
+
+
+def _clock_advance(node: Node, clocks: list[int], seconds: float) -> float:
+    """Bag time the clock moved over ``seconds`` of wall time (s)."""
+    clocks.clear()
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return (clocks[-1] - clocks[0]) / NS_PER_S if len(clocks) > 1 else 0.0
+
+
+@pytest.mark.ros
+def test_pause_resume_and_rate_change_while_playing(ros: RosRun, client: Node, tmp_path: Path) -> None:
+    del tmp_path
+    clocks: list[int] = []
+    client.create_subscription(
+        Clock, '/clock', lambda m: clocks.append(m.clock.sec * NS_PER_S + m.clock.nanosec), 10
+    )
+    ros.start('railtwin_ros', 'replay', bag=str(BAG), start_paused=True, loop=True, delay=0.5)
+    res = _call(client, Trigger, '/replay/pause', Trigger.Request())  # idempotent while paused
+    assert res.success  # type: ignore[attr-defined]
+    assert _clock_advance(client, clocks, 1.5) == 0.0
+    assert _call(client, Trigger, '/replay/resume', Trigger.Request()).success  # type: ignore[attr-defined]
+    at_1x = _clock_advance(client, clocks, 2.0)
+    assert 1.4 < at_1x < 2.3
+    request = SetRate.Request()
+    request.rate = 4.0
+    assert _call(client, SetRate, '/replay/set_rate', request).success  # type: ignore[attr-defined]
+    at_4x = _clock_advance(client, clocks, 2.0)
+    assert 6.0 < at_4x < 8.6
+    request.rate = -1.0
+    refused = _call(client, SetRate, '/replay/set_rate', request)
+    assert not refused.success  # type: ignore[attr-defined]
+    assert 'must be a number > 0' in refused.message  # type: ignore[attr-defined]
+    assert _call(client, Trigger, '/replay/toggle_paused', Trigger.Request()).message == 'paused'  # type: ignore[attr-defined]
