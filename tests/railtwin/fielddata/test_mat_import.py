@@ -52,12 +52,18 @@ def test_import_round_trip(tmp_path: Path, compress: bool, form: str) -> None:
         assert bag.message_counts['/measured/odom'] == len(range(0, N, 40))
 
 
-def test_arrays_are_memory_mapped(tmp_path: Path) -> None:
-    scipy.io.savemat(tmp_path / 'run.mat', {'time_s': T, 'data': DATA, 'channels': [1, 2, 3]})
-    with MatFile(tmp_path / 'run.mat') as mat:
-        arr = mat.arrays['data'].open()
-        assert isinstance(arr.base, np.memmap) or isinstance(arr, np.memmap)
-        np.testing.assert_array_equal(arr, DATA)
+@pytest.mark.parametrize('compress', [False, True])
+def test_row_blocks_are_read_from_the_file(tmp_path: Path, compress: bool) -> None:
+    scipy.io.savemat(
+        tmp_path / 'run.mat', {'data': DATA, 'dataT': DATA.T.copy(), 'v': DATA[:, 1]}, do_compression=compress
+    )
+    with MatFile(tmp_path / 'run.mat') as mat, mat.arrays['data'].file.open('rb') as f:
+        np.testing.assert_array_equal(mat.arrays['data'].read_rows(f, 100, 350), DATA[100:350])
+        with mat.arrays['dataT'].file.open('rb') as g:
+            np.testing.assert_array_equal(mat.arrays['dataT'].read_rows(g, 7, 9, rows_last=True), DATA[7:9])
+        with mat.arrays['v'].file.open('rb') as h:
+            np.testing.assert_array_equal(mat.arrays['v'].read_rows(h, 1200, N), DATA[1200:, 1])
+        np.testing.assert_array_equal(mat.arrays['data'].open(), DATA)  # the whole map, for small arrays
 
 
 def test_v73_gets_resave_advice(tmp_path: Path) -> None:

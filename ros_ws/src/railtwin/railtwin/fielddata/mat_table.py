@@ -2,22 +2,22 @@
 
 Variables: ``time_s``, optional ``speed_kmh``/``distance_m``, and the
 channels either as ``data`` (N x C) with ``channels`` (C numbers, or names like ``ch01``) or
-as vectors ``ch01`` .. ``ch39``. The arrays are memory-mapped (see
-:mod:`railtwin.fielddata.matv5`) and read in row blocks.
+as vectors ``ch01`` .. ``ch39``. The arrays are located in the file and read in row
+blocks (see :mod:`railtwin.fielddata.matv5`), never loaded whole.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Self
+from typing import BinaryIO, Self
 
 import numpy as np
 import numpy.typing as npt
 import scipy.io
 
 from railtwin.fielddata.errors import FieldDataError
-from railtwin.fielddata.matv5 import MatFile
+from railtwin.fielddata.matv5 import MatArray, MatFile
 from railtwin.fielddata.table import (
     CHUNK_ROWS,
     DISTANCE,
@@ -44,8 +44,10 @@ class MatTable:
     def __init__(self, path: Path | str, valid_channels: set[int], *, chunk_rows: int = CHUNK_ROWS) -> None:
         self.path = Path(path)
         self.chunk_rows = chunk_rows
-        self._data: npt.NDArray[np.generic] | None = None
-        self._columns: list[npt.NDArray[np.generic]] = []
+        self._data: MatArray | None = None
+        self._rows_last = False
+        self._columns: list[MatArray] = []
+        self._files: dict[Path, BinaryIO] = {}
         self._mat = MatFile(self.path)
         try:
             self._setup(valid_channels)
@@ -65,9 +67,21 @@ class MatTable:
         """Drop the maps and remove temporary files."""
         self._columns = []
         self._data = None
+        for f in self._files.values():
+            f.close()
+        self._files.clear()
         self._mat.close()
 
-    def _vector(self, name: str) -> npt.NDArray[np.generic]:
+    def _file(self, arr: MatArray) -> BinaryIO:
+        f = self._files.get(arr.file)
+        if f is None:
+            f = self._files[arr.file] = arr.file.open('rb')
+        return f
+
+    def _rows(self, arr: MatArray, r0: int, r1: int) -> npt.NDArray[np.float64]:
+        return arr.read_rows(self._file(arr), r0, r1)
+
+    def _vector(self, name: str) -> MatArray:
         arr = self._mat.arrays.get(name)
         if arr is None:
             what = 'is not a numeric array' if name in self._mat.other else 'is missing'
@@ -76,7 +90,7 @@ class MatTable:
         if sum(d > 1 for d in arr.shape) > 1:
             msg = f'{self.path}: variable {name} has shape {"x".join(map(str, arr.shape))}, expected a vector'
             raise FieldDataError(msg)
-        return arr.open().reshape(-1, order='F')
+        return arr
 
     def _setup(self, valid: set[int]) -> None:
         names = self._mat.names
@@ -84,7 +98,7 @@ class MatTable:
             msg = f'{self.path}: no variable {TIME} (variables: {", ".join(sorted(names)) or "none"})'
             raise FieldDataError(msg)
         self._time = self._vector(TIME)
-        n = int(self._time.shape[0])
+        n = self._time.length
         self._speed = self._vector(SPEED) if SPEED in names else None
         self._distance = self._vector(DISTANCE) if DISTANCE in names else None
         self._data = None
@@ -100,8 +114,8 @@ class MatTable:
         for label, vec in [(SPEED, self._speed), (DISTANCE, self._distance)] + [
             (name, col) for (_, name), col in zip(vectors, self._columns, strict=False)
         ]:
-            if vec is not None and vec.shape[0] != n:
-                msg = f'{self.path}: {label} has {vec.shape[0]} samples, {TIME} has {n}'
+            if vec is not None and vec.length != n:
+                msg = f'{self.path}: {label} has {vec.length} samples, {TIME} has {n}'
                 raise FieldDataError(msg)
         used = {TIME, SPEED, DISTANCE, DATA, CHANNELS} | (
             {name for _, name in vectors} if DATA not in names else set()
@@ -114,18 +128,17 @@ class MatTable:
         if arr is None or len(arr.shape) != 2:  # noqa: PLR2004
             msg = f'{self.path}: variable {DATA} must be a numeric N x C matrix'
             raise FieldDataError(msg)
-        data = arr.open()
-        if data.shape[0] != n and data.shape[1] == n:
-            data = data.T  # stored C x N: use it transposed
-        if data.shape[0] != n:
-            msg = f'{self.path}: {DATA} is {data.shape[0]} x {data.shape[1]}, {TIME} has {n} samples'
+        rows, cols = arr.shape
+        self._rows_last = rows != n and cols == n  # stored C x N: read it transposed
+        if self._rows_last:
+            rows, cols = cols, rows
+        if rows != n:
+            msg = f'{self.path}: {DATA} is {rows} x {cols}, {TIME} has {n} samples'
             raise FieldDataError(msg)
-        self._data = data
+        self._data = arr
         channels = self._channel_list()
-        if len(channels) != data.shape[1]:
-            msg = (
-                f'{self.path}: {CHANNELS} names {len(channels)} channels, {DATA} has {data.shape[1]} columns'
-            )
+        if len(channels) != cols:
+            msg = f'{self.path}: {CHANNELS} names {len(channels)} channels, {DATA} has {cols} columns'
             raise FieldDataError(msg)
         return channels
 
@@ -134,7 +147,8 @@ class MatTable:
             msg = f'{self.path}: variable {DATA} needs a {CHANNELS} variable (the channel of each column)'
             raise FieldDataError(msg)
         if CHANNELS in self._mat.arrays:
-            values = np.asarray(self._vector(CHANNELS), dtype=np.float64)
+            arr = self._vector(CHANNELS)
+            values = self._rows(arr, 0, arr.length)
             if not np.all(np.isfinite(values)) or np.any(values != np.round(values)):
                 msg = f'{self.path}: {CHANNELS} must hold whole channel numbers'
                 raise FieldDataError(msg)
@@ -178,20 +192,18 @@ class MatTable:
         return self._n
 
     def chunks(self) -> Iterator[tuple[RowChunk, int]]:
-        """(rows, rows consumed) in order, read from the maps block by block."""
+        """(rows, rows consumed) in order, read from the file block by block."""
         for r0 in range(0, self._n, self.chunk_rows):
             r1 = min(self._n, r0 + self.chunk_rows)
             if self._data is not None:
-                values = np.asarray(self._data[r0:r1, :], dtype=np.float64)
+                values = self._data.read_rows(self._file(self._data), r0, r1, rows_last=self._rows_last)
             else:
-                values = np.column_stack([np.asarray(c[r0:r1], dtype=np.float64) for c in self._columns])
+                values = np.column_stack([self._rows(c, r0, r1) for c in self._columns])
             chunk = RowChunk(
                 first_row=r0,
-                time_s=np.asarray(self._time[r0:r1], dtype=np.float64),
+                time_s=self._rows(self._time, r0, r1),
                 values=values.reshape(r1 - r0, len(self._channels)),
-                speed_kmh=None if self._speed is None else np.asarray(self._speed[r0:r1], dtype=np.float64),
-                distance_m=None
-                if self._distance is None
-                else np.asarray(self._distance[r0:r1], dtype=np.float64),
+                speed_kmh=None if self._speed is None else self._rows(self._speed, r0, r1),
+                distance_m=None if self._distance is None else self._rows(self._distance, r0, r1),
             )
             yield chunk, r1 - r0

@@ -1,11 +1,12 @@
-"""Numeric arrays of a MATLAB v5/v7 .mat file, memory-mapped instead of loaded.
+"""Numeric arrays of a MATLAB v5/v7 .mat file, read in row blocks instead of loaded.
 
 ``scipy.io.loadmat`` reads a whole variable into memory; an hour of 39 channels at 2 kHz
 in double is 2.2 GB. This module walks the data elements of the file (MAT-file format,
-level 5: a 128-byte header, then tagged elements), finds each numeric matrix's real part
-and maps it with ``numpy.memmap`` (column-major, as MATLAB stores it). Compressed
-elements (``save -v7`` compresses by default) are inflated, streaming, into a temporary
-file first and mapped from there: bounded memory, disk space of the uncompressed
+level 5: a 128-byte header, then tagged elements) and finds where each numeric matrix's
+real part lies (column-major, as MATLAB stores it); :meth:`MatArray.read_rows` then reads
+just the rows asked for (``MatArray.open`` maps the whole array, for small ones).
+Compressed elements (``save -v7`` compresses by default) are inflated, streaming, into a
+temporary file first and read from there: bounded memory, disk space of the uncompressed
 variable. Anything else (char, cell, struct) is left to ``scipy.io.loadmat``.
 """
 
@@ -53,6 +54,39 @@ class MatArray:
     dtype: str
     file: Path
     offset: int
+
+    @property
+    def length(self) -> int:
+        """Number of elements."""
+        return int(np.prod(self.shape))
+
+    def read_rows(self, f: BinaryIO, r0: int, r1: int, *, rows_last: bool = False) -> npt.NDArray[np.float64]:
+        """Rows ``r0:r1`` read from the open file ``f``, as float64.
+
+        A vector gives shape (r1 - r0,); a matrix gives (r1 - r0, C), its rows along the
+        first dimension (N x C, one contiguous stretch per column) or, with ``rows_last``,
+        along the second (C x N, one contiguous stretch). Nothing else is read, so memory
+        stays at one block (no pages of a map stay resident).
+        """
+        item = np.dtype(self.dtype).itemsize
+        n = r1 - r0
+        if len(self.shape) <= 1 or sum(d > 1 for d in self.shape) <= 1:
+            return self._read(f, r0 * item, n)
+        rows, cols = (self.shape[1], self.shape[0]) if rows_last else self.shape[:2]
+        if rows_last:
+            return self._read(f, r0 * cols * item, n * cols).reshape(n, cols)
+        out = np.empty((n, cols), dtype=np.float64)
+        for c in range(cols):
+            out[:, c] = self._read(f, (c * rows + r0) * item, n)
+        return out
+
+    def _read(self, f: BinaryIO, at: int, count: int) -> npt.NDArray[np.float64]:
+        f.seek(self.offset + at)
+        data = np.fromfile(f, dtype=self.dtype, count=count)
+        if data.size != count:
+            msg = f'{self.file}: variable {self.name} ends early ({data.size} of {count} values)'
+            raise FieldDataError(msg)
+        return data.astype(np.float64)
 
     def open(self) -> npt.NDArray[np.generic]:
         """The array memory-mapped, in MATLAB shape (column-major)."""
