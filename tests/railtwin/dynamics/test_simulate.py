@@ -155,3 +155,30 @@ def test_first_sample_starts_from_the_quasi_static_state() -> None:
     preset = load_preset('suspended_monorail', [f'excitation.oor.phase={math.pi / 2}'])
     block = Simulator(build_model(preset), default_excitation(preset)).step(2, 0.0)
     assert np.all(np.abs(block.accel) < 1e-9)
+
+
+def test_pitch_modes_run_when_the_wheels_are_out_of_phase() -> None:
+    model = build_model(load_preset('suspended_monorail'))
+    phases = np.linspace(0.0, 2 * np.pi, len(model.contacts), endpoint=False)
+    excitation = Excitation(
+        tuple(WheelOutOfRoundness(1, 1e-3, float(p), wheels=(i,)) for i, p in enumerate(phases))
+    )
+    sim = Simulator(model, excitation)
+    assert not np.any(sim._bound.silent)
+    v = 15 * KMH
+    block = sim.step(24000, v)
+    lines = excitation.harmonics(model)
+    point = next(o.point for o in model.outputs if o.location == 'floor/front')
+    assert np.allclose(lines.wavenumber, lines.wavenumber[0])  # eight lines of one wavenumber
+    amp = line_response(model, lines, np.array([v]), model.vector(point))[0].sum()
+    expected = np.real(amp * np.exp(1j * lines.wavenumber[0] * block.distance))
+    error = np.max(np.abs(block.series('floor/front')[16000:] - expected[16000:]))
+    assert error < 1e-3 * np.max(np.abs(expected))
+
+
+def test_in_phase_eccentricity_leaves_pitch_modes_silent_and_exact() -> None:
+    sim, _ = _suspended()
+    assert int(np.sum(sim._bound.silent)) == 4  # body pitch, antisymmetric bogie bounce, two bogie pitch
+    block = sim.step(4000, 20 * KMH)
+    # Symmetric excitation: front and rear floor read the same as the middle.
+    np.testing.assert_allclose(block.series('floor/front'), block.series('floor/mid'), atol=1e-12)

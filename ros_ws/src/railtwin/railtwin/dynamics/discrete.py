@@ -16,7 +16,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from scipy.signal import lfilter
+
+try:  # The compiled kernel behind lfilter: the same arithmetic without the argument checks.
+    from scipy.signal._sigtools import _linear_filter
+except ImportError:  # pragma: no cover  # a SciPy without it: use the public function
+    _linear_filter = None
 
 from railtwin.dynamics.modal import ComplexArray
 from railtwin.dynamics.model import FloatArray
@@ -66,17 +72,33 @@ class FohModes:
         return out
 
     def run_real(
-        self, r: ComplexArray, eta_prev: ComplexArray, r_prev: ComplexArray, out: FloatArray
+        self,
+        r: ComplexArray,
+        eta_prev: ComplexArray,
+        r_prev: ComplexArray,
+        out: FloatArray,
+        silent: npt.NDArray[np.bool_] | None = None,
     ) -> None:
-        """As :meth:`run`, writing real parts to ``out[:m]`` and imaginary parts to ``out[m:]`` (2m, N)."""
+        """As :meth:`run`, writing real parts to ``out[:m]`` and imaginary parts to ``out[m:]`` (2m, N).
+
+        Modes flagged ``silent`` (no input at all) whose state is exactly zero stay zero: they
+        are not run, which is exact.
+        """
         m = r.shape[0]
         for k in range(m):
+            if silent is not None and silent[k] and eta_prev[k] == 0:
+                out[k] = 0.0
+                out[m + k] = 0.0
+                continue
             eta = self._one(k, r[k], eta_prev[k], r_prev[k])
             out[k] = eta.real
             out[m + k] = eta.imag
 
     def _one(self, k: int, r: ComplexArray, eta_prev: complex, r_prev: complex) -> ComplexArray:
         zi = np.array([self.g_prev[k] * r_prev + self.a[k] * eta_prev])
-        eta, _ = lfilter(self.num[k], self.den[k], r, zi=zi)
+        if _linear_filter is not None and r.dtype == np.complex128 and r.flags.c_contiguous:
+            eta, _ = _linear_filter(self.num[k], self.den[k], r, -1, zi)
+        else:
+            eta, _ = lfilter(self.num[k], self.den[k], r, zi=zi)
         result: ComplexArray = eta
         return result

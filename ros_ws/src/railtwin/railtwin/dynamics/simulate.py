@@ -21,6 +21,7 @@ with ``seed``. The model is linear: tyre lift-off and wheel-rail loss of contact
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +39,9 @@ from railtwin.errors import RailtwinError
 from railtwin.layout import Axis, Layout
 
 Speeds = float | FloatArray | SpeedProfile
+
+#: Relative input level below which a mode counts as unreachable by the excitation.
+_SILENT = 1e-12
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,6 +121,7 @@ class _Bound:
     Y: FloatArray
     static: FloatArray
     YD: FloatArray
+    silent: npt.NDArray[np.bool_]
 
     @classmethod
     def of(cls, model: Model, evaluators: tuple[Evaluator, ...], h: float) -> _Bound:
@@ -129,16 +134,24 @@ class _Bound:
         # Real arithmetic in the hot path: stacked [Re; Im] input maps and [Re, -Im] output maps.
         D = tuple(D_all @ e.matrix for e in evaluators)
         Ys = np.hstack([Y.real, -Y.imag])
+        G = tuple(np.vstack([(WB @ e.matrix).real, (WB @ e.matrix).imag]) for e in evaluators)
+        # Modes the excitation cannot reach (e.g. pitch under in-phase inputs): no input at all.
+        m = form.lam.size
+        reach = np.zeros(m)
+        for g in G:
+            reach = np.maximum(reach, np.max(np.abs(g[:m]) + np.abs(g[m:]), axis=1, initial=0.0))
+        silent = reach <= _SILENT * max(float(np.max(reach, initial=0.0)), np.finfo(float).tiny)
         return cls(
             model=model,
             form=form,
             foh=FohModes.of(form.lam, h),
             evaluators=evaluators,
-            G=tuple(np.vstack([(WB @ e.matrix).real, (WB @ e.matrix).imag]) for e in evaluators),
+            G=G,
             D=D,
             Y=Ys,
             static=np.linalg.solve(model.K, model.gravity_load()),
             YD=np.hstack([Ys, *D]),
+            silent=silent,
         )
 
     def modal_input(self, basis: list[FloatArray]) -> ComplexArray:
@@ -261,11 +274,12 @@ class Simulator:
             row += b.shape[0]
         if self._eta is None:
             eta0 = bound.quasi_static(basis) if basis else np.zeros(m, dtype=np.complex128)
+            eta0[bound.silent] = 0.0  # rounding residue of modes the inputs cannot reach
             states[:m, 0], states[m:, 0] = eta0.real, eta0.imag
             if n_samples > 1:
-                bound.foh.run_real(r[:, 1:], eta0, r[:, 0], states[:, 1:])
+                bound.foh.run_real(r[:, 1:], eta0, r[:, 0], states[:, 1:], bound.silent)
         else:
-            bound.foh.run_real(r, self._eta, self._r_last, states)
+            bound.foh.run_real(r, self._eta, self._r_last, states, bound.silent)
         y = bound.outputs(stacked)
         std = self._noise_std()
         if std > 0.0:
@@ -322,8 +336,11 @@ class Simulator:
 
     def _speeds(self, speeds: Speeds, t: FloatArray) -> FloatArray:
         if isinstance(speeds, int | float):
-            v: npt.NDArray[np.float64] = np.full(t.size, float(speeds))
-        elif isinstance(speeds, np.ndarray):
+            if not (math.isfinite(speeds) and speeds >= 0.0):
+                msg = 'simulator: speeds must be finite and >= 0 m/s'
+                raise RailtwinError(msg)
+            return np.full(t.size, float(speeds))
+        if isinstance(speeds, np.ndarray):
             v = np.asarray(speeds, dtype=np.float64)
         else:
             v = np.asarray(speeds.speed_at(t), dtype=np.float64)
