@@ -119,3 +119,10 @@ def test_semicolon_delimiter_and_ch1_names(tmp_path: Path) -> None:
     (blocks,) = _blocks(tmp_path / 'bag').values()
     np.testing.assert_array_equal(blocks[0].samples, [[1, 2], [3, 4]])
     assert STANDARD_GRAVITY == 9.80665
+
+
+def test_crlf_bom_quoted_header_and_blank_lines(tmp_path: Path) -> None:
+    (tmp_path / 'run.csv').write_bytes(b'\xef\xbb\xbf"time_s","ch01"\r\n0,1.5\r\n\r\n0.0005,-2\r\n')
+    _import(tmp_path / 'run.csv', tmp_path / 'bag')
+    (blocks,) = _blocks(tmp_path / 'bag').values()
+    np.testing.assert_array_equal(blocks[0].samples[:, 0], [1.5, -2.0])
