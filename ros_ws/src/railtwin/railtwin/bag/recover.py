@@ -114,6 +114,7 @@ class _Salvager:
             if not head:
                 return
             if len(head) < _FRAME.size:
+                self.report.estimated_lost_messages = None  # what the cut record was is unknown
                 self._cut(size - pos)
                 return
             opcode, length = _FRAME.unpack(head)
@@ -121,6 +122,8 @@ class _Salvager:
                 # A cut record; salvage the start of a cut chunk.
                 if opcode == Opcode.CHUNK and length <= MAX_RECORD:
                     self._partial_chunk(f.read(size - pos - _FRAME.size))
+                elif opcode == Opcode.MESSAGE:
+                    self.report.estimated_lost_messages = 1
                 self._cut(size - pos)
                 return
             body = f.read(length)
