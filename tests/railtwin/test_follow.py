@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
-from railtwin.errors import RailtwinError
-from railtwin.follow import BlockClock, OdometrySpeed, ProfileSpeed
+from railtwin.follow import BlockClock, OdometrySpeed
 from railtwin.odometry import OdomSample
 
 ORIGIN = 1_000_000_000_000
@@ -73,14 +71,3 @@ def test_odometry_going_back_clears_the_history() -> None:
     assert odo.add(OdomSample(ORIGIN, 0.0, 7.0)) is False
     assert odo.first_stamp_ns == ORIGIN
     np.testing.assert_allclose(odo.speeds(np.array([ORIGIN + 5], dtype=np.int64)), [7.0])
-
-
-def test_speed_profiles() -> None:
-    steps = ProfileSpeed.steps([2.0, 4.0], step_s=10.0, ramp_s=2.0)
-    np.testing.assert_allclose(
-        steps.speeds(np.array([0.0, 9.0, 11.0, 12.5, 30.0])), [2.0, 2.0, 3.0, 4.0, 4.0]
-    )
-    ramp = ProfileSpeed.ramp(0.0, 10.0, 5.0)
-    np.testing.assert_allclose(ramp.speeds(np.array([2.5, 9.0])), [5.0, 10.0])
-    with pytest.raises(RailtwinError, match='finite and >= 0'):
-        ProfileSpeed.constant(-1.0)

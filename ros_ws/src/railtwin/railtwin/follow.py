@@ -11,13 +11,13 @@ starts) the stream restarts at index 0 from a new origin.
 run being followed (linear interpolation; the last speed is held over the short stretch not yet
 covered, at most one odometry period); its first sample fixes the origin, so the twin's samples
 fall on the recorded sample grid when odometry stamps do (``railtwin import`` stamps odometry
-on the sample grid). ``ProfileSpeed`` gives a speed profile instead.
+on the sample grid). Speed profiles (constant, ramp, steps) come from
+:mod:`railtwin.dynamics.speed` instead.
 """
 
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,56 +154,3 @@ class OdometrySpeed:
         v = np.fromiter((s.speed for s in self._samples), dtype=np.float64, count=len(self._samples))
         rel = (times_ns - t[0]).astype(np.float64)
         return np.asarray(np.interp(rel, (t - t[0]).astype(np.float64), v), dtype=np.float64)
-
-
-@dataclass(frozen=True)
-class ProfileSpeed:
-    """A speed profile as breakpoints: linear between them, held after the last.
-
-    Attributes:
-        times_s: Breakpoint times from the stream start (s), increasing.
-        speeds_mps: Speed at each breakpoint (m/s).
-    """
-
-    times_s: tuple[float, ...]
-    speeds_mps: tuple[float, ...]
-
-    @classmethod
-    def constant(cls, speed_mps: float) -> ProfileSpeed:
-        """A constant speed."""
-        return cls((0.0,), (speed_mps,))
-
-    @classmethod
-    def ramp(cls, start_mps: float, end_mps: float, duration_s: float) -> ProfileSpeed:
-        """From ``start`` to ``end`` over ``duration`` s, then held."""
-        return cls((0.0, duration_s), (start_mps, end_mps))
-
-    @classmethod
-    def steps(cls, speeds_mps: Sequence[float], step_s: float, ramp_s: float = 0.0) -> ProfileSpeed:
-        """Constant steps of ``step_s`` each, joined by ramps of ``ramp_s``."""
-        times: list[float] = []
-        values: list[float] = []
-        t = 0.0
-        for v in speeds_mps:
-            if times:
-                t += ramp_s
-            times += [t, t + step_s]
-            values += [v, v]
-            t += step_s
-        return cls(tuple(times), tuple(values))
-
-    def __post_init__(self) -> None:
-        """Check the breakpoints once."""
-        if not self.times_s or len(self.times_s) != len(self.speeds_mps):
-            msg = 'speed profile needs as many speeds as times, at least one'
-            raise RailtwinError(msg)
-        if any(b < a for a, b in zip(self.times_s, self.times_s[1:], strict=False)):
-            msg = 'speed profile times must not decrease'
-            raise RailtwinError(msg)
-        if any(v < 0 or not np.isfinite(v) for v in self.speeds_mps):
-            msg = 'speed profile speeds must be finite and >= 0 m/s'
-            raise RailtwinError(msg)
-
-    def speeds(self, times_s: FloatArray) -> FloatArray:
-        """Speed (m/s) at each time from the stream start."""
-        return np.asarray(np.interp(times_s, self.times_s, self.speeds_mps), dtype=np.float64)

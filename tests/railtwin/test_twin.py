@@ -1,0 +1,89 @@
+"""The twin as a stream: contiguous blocks, what-ifs at the next block, restarts, profiles."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from railtwin.errors import PresetError, RailtwinError
+from railtwin.follow import BlockClock
+from railtwin.layout import load_layout
+from railtwin.twin import KMH, Twin, speed_profile
+
+SPEED = 20 * KMH
+
+
+def _run(twin: Twin, clock: BlockClock, seconds: float) -> list[dict[str, object]]:
+    out = []
+    now = clock.stamp(round(seconds * clock.sample_rate))
+    while slots := clock.due(now):
+        out += [twin.step(slot, np.full(slot.times_s.size, SPEED)).blocks for slot in slots]
+    return out
+
+
+def test_blocks_cover_every_location_with_unmodelled_channels_declared() -> None:
+    twin = Twin('suspended_monorail', layout=load_layout())
+    clock = BlockClock(2000.0, 200)
+    clock.start(0)
+    blocks = _run(twin, clock, 1.0)
+    assert len(blocks) == 10
+    floor = blocks[0]['floor/mid']
+    assert floor.channels == (33,)  # the vertical model predicts z only
+    assert floor.unavailable_channels == (31, 32)
+    indices = [b['floor/mid'].first_sample_index for b in blocks]
+    assert indices == list(range(0, 2000, 200))
+
+
+def test_a_what_if_applies_at_the_next_block_without_a_gap() -> None:
+    layout = load_layout()
+    base, changed = Twin('suspended_monorail', layout=layout), Twin('suspended_monorail', layout=layout)
+    clocks = [BlockClock(2000.0, 200), BlockClock(2000.0, 200)]
+    for c in clocks:
+        c.start(0)
+    a = _run(base, clocks[0], 5.0)
+    b = _run(changed, clocks[1], 4.0)
+    changed.apply({'secondary.stiffness': 0.3e6})
+    assert changed.preset.value('secondary.stiffness') == 1.0e6  # queued, not yet in force
+    b += _run(changed, clocks[1], 5.0)
+    assert changed.preset.value('secondary.stiffness') == 0.3e6
+    assert [x['floor/mid'].first_sample_index for x in b] == [x['floor/mid'].first_sample_index for x in a]
+    # Identical until the change, different after it.
+    np.testing.assert_array_equal(a[39]['floor/mid'].samples, b[39]['floor/mid'].samples)
+    assert not np.allclose(a[45]['floor/mid'].samples, b[45]['floor/mid'].samples)
+
+
+def test_a_bad_what_if_is_refused_and_changes_nothing() -> None:
+    twin = Twin('suspended_monorail', layout=load_layout())
+    with pytest.raises(PresetError, match=r'secondary\.stiffness'):
+        twin.apply({'secondary.stiffness': -1.0})
+    with pytest.raises(PresetError, match=r"unknown parameter 'secondary\.stifness'"):
+        twin.apply({'secondary.stifness': 1.0})
+    assert twin.preset.value('secondary.stiffness') == 1.0e6
+
+
+def test_a_restart_begins_again_at_index_zero() -> None:
+    twin = Twin('suspended_monorail', layout=load_layout())
+    clock = BlockClock(2000.0, 200)
+    clock.start(0)
+    first = _run(twin, clock, 1.0)
+    twin.restart()
+    clock.start(0)
+    again = _run(twin, clock, 1.0)
+    assert again[0]['floor/mid'].first_sample_index == 0
+    np.testing.assert_array_equal(first[3]['floor/mid'].samples, again[3]['floor/mid'].samples)
+    clock.start(0)
+    twin.restart()
+    clock.due(clock.stamp(199))
+    with pytest.raises(RailtwinError, match='block starts at sample 200'):
+        twin.step(clock.due(clock.stamp(399))[0], np.full(200, SPEED))
+
+
+def test_speed_profiles_from_parameters() -> None:
+    t = np.array([0.0, 10.0, 21.0, 22.0, 40.0, 100.0])
+    steps = speed_profile('steps', speed_kmh=0.0, steps_kmh=[10.0, 20.0], step_s=20.0, ramp_s=2.0)
+    np.testing.assert_allclose(steps.speed_at(t) / KMH, [10.0, 10.0, 15.0, 20.0, 20.0, 20.0])
+    hard = speed_profile('steps', speed_kmh=0.0, steps_kmh=[10.0, 20.0], step_s=20.0)
+    np.testing.assert_allclose(hard.speed_at(np.array([19.9, 20.0])) / KMH, [10.0, 20.0])
+    ramp = speed_profile('ramp', speed_kmh=10.0, end_kmh=30.0, ramp_s=10.0)
+    np.testing.assert_allclose(ramp.speed_at(np.array([5.0, 50.0])) / KMH, [20.0, 30.0])
+    with pytest.raises(RailtwinError, match='unknown speed profile'):
+        speed_profile('zigzag', speed_kmh=1.0)
