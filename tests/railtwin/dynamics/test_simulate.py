@@ -182,3 +182,31 @@ def test_in_phase_eccentricity_leaves_pitch_modes_silent_and_exact() -> None:
     block = sim.step(4000, 20 * KMH)
     # Symmetric excitation: front and rear floor read the same as the middle.
     np.testing.assert_allclose(block.series('floor/front'), block.series('floor/mid'), atol=1e-12)
+
+
+def test_switching_the_absorber_on_mid_stream_adds_dofs_and_reaches_the_new_steady_state() -> None:
+    eccentricity = Excitation((WheelOutOfRoundness(1, 0.05e-3),))
+    off = load_preset('high_speed_slab_track')
+    on = load_preset('high_speed_slab_track', ['absorber.enabled=1'])
+    v = 400 * KMH
+    sim = Simulator(build_model(off), eccentricity)
+    before = sim.step(4000, v).series('bogie1/axle1')
+    sim.update(on)
+    assert 'absorber1.z' in sim.model.dof_names
+    after = sim.step(40000, v).series('bogie1/axle1')  # 20 s: the car-body transient (0.7 Hz) dies out
+    fresh = Simulator(build_model(on), eccentricity).step(44000, v).series('bogie1/axle1')
+    # The absorber masses add to the wheel load, so the rolling radius (and the wheel-angle phase
+    # since the switch) differs slightly from a fresh run: compare the steady-state amplitude.
+    assert np.max(np.abs(after[-2000:])) == pytest.approx(np.max(np.abs(fresh[-2000:])), rel=1e-3)
+    assert np.max(np.abs(after[-2000:])) < 0.8 * np.max(np.abs(before[-2000:]))
+
+
+def test_new_excitation_between_blocks_wheels_renewed() -> None:
+    preset = load_preset('suspended_monorail')
+    sim = Simulator(build_model(preset), default_excitation(preset))
+    sim.step(4000, 20 * KMH)
+    renewed = load_preset('suspended_monorail', ['excitation.oor.amplitude=0'])
+    sim.update(renewed, default_excitation(renewed))
+    tail = sim.step(20000, 20 * KMH).series('floor/mid')
+    # Free vibration dies out: the car-body modes are damped (zeta about 0.3).
+    assert np.max(np.abs(tail[-2000:])) < 1e-6 * np.max(np.abs(tail[:200]))
