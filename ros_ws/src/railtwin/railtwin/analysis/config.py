@@ -227,6 +227,7 @@ class AnalysisConfig:
         speed_map_step: Speed bin of the speed-frequency map (m/s).
         freq_map_step: Frequency bin of the speed-frequency map (Hz).
         compare_speed_band: Width of a comparison speed band (m/s); 5 km/h by default.
+        compare_every_s: The comparison table is rebuilt at most this often (s of data).
         viewer_lines: Lines of a decimated spectrum for viewers (1).
         detect_sources: Sources the detectors run on.
     """
@@ -242,6 +243,7 @@ class AnalysisConfig:
     speed_map_step: float = 0.5
     freq_map_step: float = 0.25
     compare_speed_band: float = 5.0 / 3.6
+    compare_every_s: float = 5.0
     viewer_lines: int = 256
     detect_sources: tuple[str, ...] = ('measured', 'sim')
 
@@ -272,6 +274,7 @@ class AnalysisConfig:
             'speed_map_step': self.speed_map_step,
             'freq_map_step': self.freq_map_step,
             'compare_speed_band': self.compare_speed_band,
+            'compare_every_s': self.compare_every_s,
         }
         bad = [name for name, value in positive.items() if not value > 0]
         if bad:

@@ -50,7 +50,8 @@ class AnalysisOutput:
         spectra: Spectra of the windows completed since the last poll (decimated unless
             asked for in full).
         findings: Findings that changed since the last poll.
-        comparison: The whole comparison table when it changed since the last poll, else ().
+        comparison: The whole comparison table when it changed since it was last returned and
+            ``compare_every_s`` has passed (always with ``full_spectra``), else ().
         location_status: Per ``/<source>/<location>``.
         detector_status: Per ``<source>/<detector>``.
         root_causes: Per source, the ranked root cause of its dominant speed line.
@@ -144,6 +145,7 @@ class Analyzer:
         self._accum: dict[tuple[str, str], _Accum] = {}
         self._latest_ns: dict[str, int] = {}
         self._sim_seen = False
+        self._last_compare_ns: int | None = None
         self.comparison = Comparison(self.config.compare_speed_band)
         self.bank = DetectorBank(
             self.config.detector,
@@ -267,7 +269,7 @@ class Analyzer:
             channels=s.channels,
             axes=s.axes,
             peak_snr=self.config.detector.peak_snr,
-            peak_count=self.config.detector.peaks_per_window,
+            peak_count=self.config.detector.peaks_per_window if source in self.config.detect_sources else 0,
         )
         self._pending[(source, location, band.name)] = res
         steady = not speed.spread > self.config.detector.max_speed_spread  # NaN (no odometry) passes
@@ -314,12 +316,15 @@ class Analyzer:
             )
             self._accum[(source, location)] = acc
         lines = res.peak_lines
-        level = np.sqrt(np.mean(res.amp[lines][:, res.valid].astype(np.float64) ** 2, axis=1))
+        every = bool(res.valid.all())
+        band_amp = res.amp[lines] if every else res.amp[lines][:, res.valid]
+        level = np.sqrt(np.einsum('ij,ij->i', band_amp, band_amp, dtype=np.float64) / band_amp.shape[1])
         acc.speed_map.add(res.speed.mean, res.freqs[lines], level.astype(np.float32))
+        cols: slice | npt.NDArray[np.bool_] = slice(None) if every else res.valid
         if res.band == cfg.bands[0] and math.isfinite(res.speed.mean):
             i = min(acc.speed_map.n_speed - 1, int(res.speed.mean / cfg.speed_map_step))
-            acc.rms_sum[i, res.valid] += res.rms[res.valid] ** 2
-            acc.rms_count[i, res.valid] += 1
+            acc.rms_sum[i, cols] += res.rms[cols] ** 2
+            acc.rms_count[i, cols] += 1
         spec = acc.spec.get(res.band.name)
         if spec is None:
             nf = res.freqs.size
@@ -329,8 +334,8 @@ class Analyzer:
                 np.zeros(len(res.channels), dtype=np.int64),
             )
             acc.spec[res.band.name] = spec
-        spec[1][:, res.valid] += res.amp[:, res.valid]
-        spec[2][res.valid] += 1
+        spec[1][:, cols] += res.amp[:, cols]
+        spec[2][cols] += 1
 
     # -- output --------------------------------------------------------------------------
 
@@ -349,7 +354,7 @@ class Analyzer:
                 data_ns = self._latest_ns.get(source)
                 if data_ns is not None:
                     findings.extend(self.bank.evaluate(source, band, store, data_ns))
-        comparison = tuple(self.comparison.rows()) if self._sim_seen and self.comparison.changed else ()
+        comparison = self._comparison_rows(now, force=full_spectra)
         return AnalysisOutput(
             stamp_ns=now,
             spectra=tuple(spectra),
@@ -359,6 +364,19 @@ class Analyzer:
             detector_status=self.bank.status(self._has_odometry(), self._latest_ns),
             root_causes=self.bank.root_causes(),
         )
+
+    def _comparison_rows(self, now: int, *, force: bool) -> tuple[ComparisonRow, ...]:
+        """The table when it changed and ``compare_every_s`` has passed (or when forced)."""
+        if not (self._sim_seen and self.comparison.changed):
+            return ()
+        due = (
+            self._last_compare_ns is None
+            or now - self._last_compare_ns >= self.config.compare_every_s * NS_PER_S
+        )
+        if not (due or force):
+            return ()
+        self._last_compare_ns = now
+        return tuple(self.comparison.rows())
 
     def _has_odometry(self) -> dict[str, bool]:
         anyone = any(len(t) for t in self._speed.values())

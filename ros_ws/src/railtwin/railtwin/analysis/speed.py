@@ -161,12 +161,14 @@ class SpeedFrequencyMap:
         keep = (j >= 0) & (j < self.n_freq)
         if not keep.any():
             return
-        row = np.zeros(self.n_freq)
-        np.maximum.at(row, j[keep], amp[keep].astype(np.float64))
-        hit = np.zeros(self.n_freq, dtype=bool)
-        hit[j[keep]] = True
-        self._sum[i, hit] += row[hit]
-        self._count[i, hit] += 1
+        jk, ak = j[keep], amp[keep].astype(np.float64)
+        if jk.size > 1 and np.any(jk[1:] == jk[:-1]):  # lines finer than the bins: keep the maximum
+            row = np.zeros(self.n_freq)
+            np.maximum.at(row, jk, ak)
+            jk = np.unique(jk)
+            ak = row[jk]
+        self._sum[i, jk] += ak
+        self._count[i, jk] += 1
 
     def mean(self) -> npt.NDArray[np.float64]:
         """Mean amplitude per cell (m/s^2); NaN where nothing was added."""

@@ -1,8 +1,9 @@
 """Per-location ring buffer of one stream, with its data-quality bookkeeping.
 
 A stream is the sequence of AccelBlocks of one (source, location). The buffer keeps the
-last ``capacity`` samples of every channel (bounded memory) and a parallel mask of bad
-samples (NaN, Inf or clipped; stored as 0 so that the FFT of a window stays finite).
+last ``capacity`` samples of every channel (bounded memory); bad samples (NaN, Inf or
+clipped) are stored as 0, so that the FFT of a window stays finite, and remembered per
+channel as runs of sample indices (only the runs the buffer still holds are kept).
 
 - A gap in ``first_sample_index`` (a lost block) starts a new contiguous run: no window
   may begin before the first sample after the gap.
@@ -14,6 +15,7 @@ samples (NaN, Inf or clipped; stored as 0 so that the FFT of a window stays fini
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Literal
 
@@ -82,7 +84,7 @@ class LocationStream:
         self.unavailable: tuple[int, ...] = ()
         self.sample_rate = 0.0
         self._buf: npt.NDArray[np.float32] = np.zeros((0, 0), dtype=np.float32)
-        self._bad: npt.NDArray[np.bool_] = np.zeros((0, 0), dtype=bool)
+        self._bad_runs: list[deque[list[int]]] = []  # per channel: [first, last] bad indices
         self._next_index: int | None = None
         self._last_stamp_ns = -1
         self._run_start = 0  # first index of the current contiguous run
@@ -139,7 +141,7 @@ class LocationStream:
         self.unavailable = block.unavailable_channels
         self.sample_rate = block.sample_rate
         self._buf = np.zeros((self.capacity, c), dtype=np.float32)
-        self._bad = np.zeros((self.capacity, c), dtype=bool)
+        self._bad_runs = [deque() for _ in range(c)]
         self._run_start = block.first_sample_index
         self.first_index = block.first_sample_index
         self._origin = (block.first_sample_index, block.stamp_ns)
@@ -147,19 +149,18 @@ class LocationStream:
 
     def _write(self, block: AccelBlock) -> None:
         x = np.asarray(block.samples, dtype=np.float32)
-        bad = self._flag(x)
-        if bad.any():
-            x = np.where(bad, np.float32(0.0), x)
         n = x.shape[0]
+        bad = self._flag(x)
+        if bad is not None:
+            x = np.where(bad, np.float32(0.0), x)
+            self._remember(bad, block.first_sample_index)
         if n > self.capacity:  # only the newest samples can ever be part of a window
-            x, bad = x[-self.capacity :], bad[-self.capacity :]
+            x = x[-self.capacity :]
         start = (block.first_sample_index + n - x.shape[0]) % self.capacity
         first = min(x.shape[0], self.capacity - start)
         self._buf[start : start + first] = x[:first]
-        self._bad[start : start + first] = bad[:first]
         if first < x.shape[0]:
             self._buf[: x.shape[0] - first] = x[first:]
-            self._bad[: x.shape[0] - first] = bad[first:]
         self._next_index = block.next_index
         self._last_stamp_ns = block.stamp_ns
         self.last_block_stamp_ns = block.stamp_ns
@@ -167,18 +168,42 @@ class LocationStream:
         self.counters.blocks += 1
         self.counters.samples += n
 
-    def _flag(self, x: npt.NDArray[np.float32]) -> npt.NDArray[np.bool_]:
-        """Mask of NaN/Inf and clipped samples; counts them."""
+    def _remember(self, bad: npt.NDArray[np.bool_], base: int) -> None:
+        """Add the bad samples of a block (mask, first index ``base``) to the runs per channel."""
+        oldest = base + bad.shape[0] - self.capacity
+        for j in np.flatnonzero(bad.any(axis=0)):
+            idx = np.flatnonzero(bad[:, j]) + base
+            breaks = np.flatnonzero(np.diff(idx) > 1)
+            firsts = np.concatenate([[idx[0]], idx[breaks + 1]])
+            lasts = np.concatenate([idx[breaks], [idx[-1]]])
+            runs = self._bad_runs[j]
+            for a, b in zip(firsts.tolist(), lasts.tolist(), strict=True):
+                if runs and runs[-1][1] + 1 >= a:
+                    runs[-1][1] = b
+                else:
+                    runs.append([a, b])
+            while runs and runs[0][1] < oldest:
+                runs.popleft()
+
+    def _flag(self, x: npt.NDArray[np.float32]) -> npt.NDArray[np.bool_] | None:
+        """Mask of NaN/Inf and clipped samples, or None when there is none; counts them."""
         finite = np.isfinite(x)
+        all_finite = bool(finite.all())
+        if all_finite:
+            peak = float(np.abs(x).max(initial=0.0))
+            if peak < self.clip_min_level and (self.clip_level is None or peak < self.clip_level):
+                return None  # the common case: small, finite samples cannot be clipped
         bad = ~finite
-        self.counters.nonfinite_samples += int(bad.sum())
+        if not all_finite:
+            self.counters.nonfinite_samples += int(bad.sum())
         clipped = np.zeros_like(bad)
         if self.clip_level is not None:
             clipped |= finite & (np.abs(x) >= self.clip_level)
         if x.shape[0] >= self.clip_run:
-            clipped |= self._flat_tops(np.where(finite, x, np.float32(0.0)))
+            clipped |= self._flat_tops(x if all_finite else np.where(finite, x, np.float32(0.0)))
         self.counters.clipped_samples += int((clipped & ~bad).sum())
-        return bad | clipped
+        out = bad | clipped
+        return out if out.any() else None
 
     def _flat_tops(self, x: npt.NDArray[np.float32]) -> npt.NDArray[np.bool_]:
         """Samples in runs of ``clip_run`` identical values at the block extreme (|a| large)."""
@@ -209,11 +234,11 @@ class LocationStream:
         start = end - length
         if start < self._run_start or end > self.next_index or length > self.capacity:
             return None
+        bad = np.array([any(a < end and b >= start for a, b in runs) for runs in self._bad_runs], dtype=bool)
         i0 = start % self.capacity
         i1 = i0 + length
         if i1 <= self.capacity:
-            return self._buf[i0:i1].copy(), np.asarray(self._bad[i0:i1].any(axis=0), dtype=bool)
+            return self._buf[i0:i1].copy(), bad
         split = self.capacity - i0
         data = np.concatenate([self._buf[i0:], self._buf[: length - split]]).astype(np.float32, copy=False)
-        bad = self._bad[i0:].any(axis=0) | self._bad[: length - split].any(axis=0)
-        return data, np.asarray(bad, dtype=bool)
+        return data, bad

@@ -22,6 +22,7 @@ from railtwin.analysis.spectra import (
     Peaks,
     amplitude_spectrum,
     band_lines,
+    column_means,
     decimate_peaks,
     dominant_all,
     find_peaks_all,
@@ -55,7 +56,8 @@ class WindowResult:
         rms: RMS over the window, mean removed (m/s^2), shape (c,).
         dominant_frequency: Per column (Hz); NaN for invalid columns.
         dominant_amplitude: Per column (m/s^2).
-        peaks: Strongest significant peaks per column (None for invalid columns).
+        peaks: Strongest significant peaks per column (None for invalid columns, and for all
+            columns when no peaks were asked for).
     """
 
     band: BandConfig
@@ -103,7 +105,7 @@ def analyse_window(
     """Spectra, RMS, dominant lines and peaks of one window ``x`` (N, c) (m/s^2)."""
     nperseg = band.samples(band.segment_s, fs)
     noverlap = min(nperseg - 1, round(band.overlap * nperseg))
-    xm = x - x.mean(axis=0, keepdims=True)  # the window's mean, removed once for all spectra
+    xm = x - column_means(x)[None, :]  # the window's mean, removed once for all spectra
     f_all, amp_all = amplitude_spectrum(xm, fs, window=window, centred=True)
     top = int(np.searchsorted(f_all, band.f_high, side='right')) + 2
     freqs, amp = f_all[:top], np.ascontiguousarray(amp_all[:top])
@@ -112,14 +114,17 @@ def analyse_window(
     seg_top = int(np.searchsorted(seg_f_all, band.f_high, side='right')) + 2
     seg_lines = band_lines(seg_f_all, band.f_low, band.f_high)
     psd = psd_from_segments(spec[:, :seg_top], fs, nperseg, window)
-    rms = np.sqrt(np.einsum('ij,ij->j', xm, xm, dtype=np.float64) / xm.shape[0])
+    rms = np.sqrt(column_means(xm * xm).astype(np.float64))
     lines = band_lines(freqs, band.f_low, band.f_high)
     df = float(freqs[1] - freqs[0])
     dom_f, dom_a = dominant_all(amp, df, lines)
     dom_f[~valid] = math.nan
     dom_a[~valid] = math.nan
-    all_peaks = find_peaks_all(amp, df, lines, snr=peak_snr, count=peak_count)
-    peaks = [p if ok else None for p, ok in zip(all_peaks, valid, strict=True)]
+    if peak_count > 0:
+        all_peaks = find_peaks_all(amp, df, lines, snr=peak_snr, count=peak_count)
+        peaks = [p if ok else None for p, ok in zip(all_peaks, valid, strict=True)]
+    else:  # a source the detectors do not look at
+        peaks = [None] * len(channels)
     return WindowResult(
         band=band,
         end_index=end_index,

@@ -1,0 +1,199 @@
+"""Benchmark of the analysis engine (not a test): cost, detection latency, frequency error.
+
+All inputs are SYNTHETIC streams made here (sinusoids in white noise), with known answers:
+
+- cost: 78 channels (39 measured + 39 twin) at 2 kHz in 200-sample blocks, odometry at
+  50 Hz, polled every 0.25 s of data; CPU seconds (process time) per second of data;
+- latency: the time from the onset of a signature to its first active finding, at a
+  constant 20 km/h: an order-1 wheel line at 3.4 Hz (rolling radius 0.263 m) and a fixed
+  40 Hz line at the axle boxes;
+- frequency error: the dominant frequency of the published spectra for tones between two
+  lines of the analysis grid (the seed 000 measured frequencies among them).
+
+``run_analysis_benchmark()`` returns a JSON-able dict; ``bench/run.py`` calls it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+from railtwin.analysis.engine import Analyzer
+from railtwin.blocks import AccelBlock, columns_of
+from railtwin.layout import Layout, load_layout
+from railtwin.odometry import OdomSample
+
+FS = 2000.0
+BLOCK = 200
+T0 = 1_767_225_600_000_000_000
+R = 0.263
+POLL_S = 0.25
+TARGETS = {
+    'cpu_per_realtime_s': 0.05,
+    'latency_3_4_hz_s': 5.0,
+    'latency_40_hz_s': 1.0,
+    'frequency_error': 0.01,
+}
+
+
+def _stream(
+    layout: Layout,
+    seconds: float,
+    *,
+    speed_kmh: float,
+    wheel_amp: float = 0.0,
+    fixed: tuple[float, float] | None = None,
+    onset_s: float = 0.0,
+    sources: tuple[str, ...] = ('measured',),
+    locations: tuple[str, ...] | None = None,
+    seed: int = 0,
+) -> Iterator[tuple[str, AccelBlock | OdomSample]]:
+    """Synthetic events in time order: odometry, then one block per location and source."""
+    rng = np.random.default_rng(seed)
+    v = speed_kmh / 3.6
+    locs = locations or layout.locations
+    cols = {loc: columns_of(layout, loc) for loc in locs}
+    for first in range(0, round(seconds * FS) - BLOCK + 1, BLOCK):
+        t = (first + np.arange(BLOCK)) / FS
+        for src in sources:
+            for i in range(first, first + BLOCK, round(FS / 50)):
+                yield src, OdomSample(T0 + round(i * 1e9 / FS), v * i / FS, v)
+        on = t >= onset_s
+        wheel = wheel_amp * np.sin(2 * math.pi * v * t / (2 * math.pi * R)) * on
+        band = fixed[1] * np.sin(2 * math.pi * fixed[0] * t) * on if fixed else np.zeros_like(t)
+        for loc in locs:
+            chans, axes = cols[loc]
+            x = 0.05 * rng.standard_normal((BLOCK, len(chans)))
+            z = [j for j, a in enumerate(axes) if a == 'z']
+            x[:, z] += wheel[:, None]
+            if loc.rsplit('/', 1)[-1].startswith('axle'):
+                x[:, z] += band[:, None]
+            samples = x.astype(np.float32)
+            for k, src in enumerate(sources):
+                yield (
+                    src,
+                    AccelBlock(
+                        stamp_ns=T0 + round(first * 1e9 / FS),
+                        location=loc,
+                        sample_rate=FS,
+                        first_sample_index=first,
+                        channels=chans,
+                        axes=axes,
+                        samples=samples if k == 0 else (0.8 * samples).astype(np.float32),
+                    ),
+                )
+
+
+def _feed(an: Analyzer, events: list[tuple[str, AccelBlock | OdomSample]]) -> list[tuple[int, Any]]:
+    """Feed events, polling every POLL_S of data; (poll time, output) of each poll."""
+    outputs = []
+    next_poll = T0 + round(POLL_S * 1e9)
+    for src, ev in events:
+        if isinstance(ev, OdomSample):
+            an.feed_odom(src, ev)
+            continue
+        an.feed_block(src, ev)
+        end = ev.stamp_ns + round(ev.n_samples * 1e9 / FS)
+        if end >= next_poll:
+            outputs.append((end, an.poll(end)))
+            next_poll += round(POLL_S * 1e9)
+    return outputs
+
+
+def cost(seconds: float = 30.0) -> dict[str, Any]:
+    """CPU seconds per second of data for 78 channels (39 measured + 39 twin)."""
+    layout = load_layout()
+    events = list(_stream(layout, seconds, speed_kmh=20.0, wheel_amp=0.3, sources=('measured', 'sim')))
+    an = Analyzer(rolling_radius=R)
+    started = time.process_time()
+    _feed(an, events)
+    cpu = time.process_time() - started
+    return {
+        'channels': 78,
+        'data_seconds': seconds,
+        'cpu_seconds': round(cpu, 3),
+        'cpu_per_realtime_s': round(cpu / seconds, 4),
+        'target': TARGETS['cpu_per_realtime_s'],
+    }
+
+
+def latency(kind: str, *, onset_s: float = 20.0, seconds: float = 35.0) -> float:
+    """Seconds from the onset of a synthetic signature to the first active finding of ``kind``."""
+    layout = load_layout()
+    locs = ('bogie1/axle1', 'bogie1/axle2', 'floor/mid')
+    if kind == 'wheel_eccentricity':
+        events = _stream(layout, seconds, speed_kmh=20.0, wheel_amp=0.3, onset_s=onset_s, locations=locs)
+    else:
+        events = _stream(layout, seconds, speed_kmh=20.0, fixed=(40.0, 0.5), onset_s=onset_s, locations=locs)
+    an = Analyzer(rolling_radius=R)
+    for end, out in _feed(an, list(events)):
+        if any(f.kind == kind and f.state == 'active' for f in out.findings):
+            return (end - T0) / 1e9 - onset_s
+    return math.inf
+
+
+def frequency_error() -> dict[str, Any]:
+    """Largest relative error of the published dominant frequency over a set of tones."""
+    layout = load_layout()
+    low = (1.73, 2.58, 3.48, 4.27, 5.08, 7.31, 13.7, 19.1)  # seed 000 Table 1 (measured) and others
+    high = (21.3, 38.4, 40.0, 57.3, 83.9)
+    errors: dict[str, float] = {}
+    rng = np.random.default_rng(1)
+    for tones, loc, band in ((low, 'floor/mid', 'low'), (high, 'bogie1/axle1', 'high')):
+        chans, axes = columns_of(layout, loc)
+        for f in tones:
+            an = Analyzer()
+            n = round(6 * FS)
+            t = np.arange(n) / FS
+            x = 0.02 * rng.standard_normal((n, len(chans)))
+            x[:, 2] += 0.3 * np.sin(2 * math.pi * f * t + 0.7)
+            for first in range(0, n, BLOCK):
+                an.feed_block(
+                    'measured',
+                    AccelBlock(
+                        stamp_ns=T0 + round(first * 1e9 / FS),
+                        location=loc,
+                        sample_rate=FS,
+                        first_sample_index=first,
+                        channels=chans,
+                        axes=axes,
+                        samples=x[first : first + BLOCK].astype(np.float32),
+                    ),
+                )
+            spectra = [s for s in an.poll().spectra if s.channel == chans[2] and s.band == band]
+            errors[f'{f:g} Hz'] = abs(spectra[-1].dominant_frequency / f - 1)
+    return {
+        'max_relative_error': round(max(errors.values()), 5),
+        'per_tone': {k: round(v, 5) for k, v in errors.items()},
+        'target': TARGETS['frequency_error'],
+    }
+
+
+def run_analysis_benchmark() -> dict[str, Any]:
+    """All figures of the analysis engine (JSON-able)."""
+    lat_low = latency('wheel_eccentricity')
+    lat_high = latency('fixed_band')
+    return {
+        'input': 'synthetic sinusoids in white noise (bench/analysis.py)',
+        'cost': cost(),
+        'latency_3_4_hz_s': {
+            'value': round(lat_low, 2),
+            'target': TARGETS['latency_3_4_hz_s'],
+            'signal': 'order-1 line 3.37 Hz at 20 km/h',
+        },
+        'latency_40_hz_s': {
+            'value': round(lat_high, 2),
+            'target': TARGETS['latency_40_hz_s'],
+            'signal': '40 Hz at the axle boxes',
+        },
+        'frequency_error': frequency_error(),
+    }
+
+
+if __name__ == '__main__':
+    import json
+
+    print(json.dumps(run_analysis_benchmark(), indent=2))
