@@ -11,7 +11,7 @@ import math
 import pytest
 from railtwin.analysis.engine import Analyzer
 
-from tests.railtwin.analysis.synth import T0, LineSpec, Mode, Outcome, drive, ramp, run
+from tests.railtwin.analysis.synth import T0, LineSpec, Mode, Outcome, drive, ramp, run, steps
 
 R = 0.263  # rolling radius of seed 000 (m); 2 pi r = 1.652 m, 3.3 % from the 1.6 m ribs
 CIRC = 2 * math.pi * R
@@ -149,3 +149,25 @@ def test_a_jump_back_in_time_resets_the_findings() -> None:
     assert an.resets >= 1
     assert quiet.findings == []
     assert an.bank.active_findings() == []
+
+
+def test_seed_000_measured_frequencies_cannot_separate_wheel_from_ribs() -> None:
+    # Synthetic steps whose line frequencies are the *measured* dominant frequencies of seed 000
+    # (car-body floor, 1.73 / 2.58 / 3.48 / 4.27 / 5.08 Hz at 10 / 15 / 20 / 25 / 30 km/h).
+    # lambda = v / f scatters over 1.596-1.640 m: between the ribs (1.6 m) and the rolling
+    # circumference 2 pi 0.263 = 1.652 m. With the speed known to 1 %, the honest verdict is
+    # undecided (seed 000 needed new wheels to decide).
+    speeds = [10.0, 15.0, 20.0, 25.0, 30.0]
+    freqs = [1.73, 2.58, 3.48, 4.27, 5.08]
+    step = 12.0
+    lines = [
+        LineSpec(0.3, frequency=f, locations=AXLES_AND_FLOOR, start_s=i * step, end_s=(i + 1) * step)
+        for i, f in enumerate(freqs)
+    ]
+    an = Analyzer(rolling_radius=R, track_spacings={'ribs': 1.6})
+    drive(an, run(step * len(speeds), steps(speeds, step), lines))
+    root = an.bank.root_causes()['measured']
+    assert root.several_speeds
+    assert 1.59 < root.wavelength < 1.65
+    assert root.verdict == 'undecided'
+    assert {r.label for r in root.ranked} == {'order 1', 'ribs (1.6 m)'}

@@ -13,8 +13,9 @@ log(lambda) or log(f) (O(n) per line). At one constant speed both views hold; th
 ratio v_max / v_min of the records tells whether the line was seen at several speeds.
 
 The wavelength of a speed line is the inverse of the least-squares slope of f against v
-through the origin, f = v / lambda, with its standard error; records of one window (many
-channels) are not independent, so the error is inflated by sqrt(records / windows).
+through the origin, f = v / lambda, with its standard error; records at one speed (many
+channels, the windows of a plateau) share their errors, so the error is inflated by
+sqrt(records / distinct speeds), speeds binned at 2 %.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ LineKind = Literal['speed', 'fixed']
 FIELDS = ('t', 'speed', 'freq', 'amp', 'floor', 'loc', 'channel', 'axle')
 _T, _V, _F, _A, _FLOOR, _LOC, _CH, _AXLE = range(len(FIELDS))
 
+#: Relative width of the speed bins that count as independent in the slope error (1).
+_SPEED_BIN = 0.02
 #: Histogram bins per tolerance half-width.
 _BINS_PER_TOL = 4
 #: Lines looked for per evaluation.
@@ -200,8 +203,10 @@ def _summarise(records: npt.NDArray[np.float64], members: npt.NDArray[np.intp], 
         resid = f - slope * v
         n = v.size
         var = float(np.dot(resid, resid)) / max(1, n - 1)
-        n_win = max(1, np.unique(sub[has_speed, _T]).size)
-        sigma_s = math.sqrt(var / svv) * math.sqrt(n / n_win)
+        # Records at one speed share their errors (a plateau, a track section): count the
+        # distinct speeds (2 % bins), not the windows, as the independent samples.
+        n_eff = max(1, np.unique(np.round(np.log(v) / _SPEED_BIN)).size)
+        sigma_s = math.sqrt(var / svv) * math.sqrt(n / n_eff)
         lam = 1.0 / slope
         sigma = sigma_s / slope**2
     axle = sub[:, _AXLE] > 0
