@@ -78,6 +78,8 @@ def test_simulate_writes_13_topics_and_odometry(tmp_path: Path, capsys: pytest.C
         ],
     )
     assert summary['samples'] == 3000
+    assert summary['lift_off'] is False
+    assert 0 < summary['min_wheel_load_n'] < (7500 + 2000) * 9.80665 / 8  # type: ignore[operator]
     with BagReader(out) as bag:
         topics = bag.topics
         accel = sorted(t for t in topics if t.endswith('/accel'))

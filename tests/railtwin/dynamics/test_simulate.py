@@ -210,3 +210,24 @@ def test_new_excitation_between_blocks_wheels_renewed() -> None:
     tail = sim.step(20000, 20 * KMH).series('floor/mid')
     # Free vibration dies out: the car-body modes are damped (zeta about 0.3).
     assert np.max(np.abs(tail[-2000:])) < 1e-6 * np.max(np.abs(tail[:200]))
+
+
+def test_wheel_loads_obey_newton_and_flag_lift_off() -> None:
+    preset = load_preset('suspended_monorail')
+    model = build_model(preset)
+    block = Simulator(model, default_excitation(preset), wheel_loads=True).step(8000, 20 * KMH)
+    assert block.wheel_load is not None
+    assert not block.lift_off
+    # Sum of the dynamic contact loads = sum of m a of the vertical translations (gravity is
+    # balanced by the static loads): car body at its centre, the two bogie frames.
+    dynamic = block.wheel_load.sum(axis=1) - (7500 + 2 * 1000) * 9.80665
+    inertia = 7500 * block.series('floor/mid') + 1000 * (
+        block.series('bogie1/frame') + block.series('bogie2/frame')
+    )
+    np.testing.assert_allclose(dynamic, inertia, atol=1e-6 * np.max(np.abs(inertia)))
+    quiet = Simulator(model, Excitation(), wheel_loads=True).step(100, 5.0)
+    assert quiet.wheel_load is not None
+    np.testing.assert_allclose(quiet.wheel_load, (7500 + 2000) * 9.80665 / 8)
+    # A 20 mm eccentricity at 60 km/h unloads the tyres completely: flagged, not hidden.
+    rough = load_preset('suspended_monorail', ['excitation.oor.amplitude=0.02'])
+    assert Simulator(model, default_excitation(rough), wheel_loads=True).step(8000, 60 * KMH).lift_off

@@ -131,3 +131,19 @@ def test_static_deflection_of_the_track_is_wheel_load_over_track_stiffness() -> 
     # Each wheelset's track DOF carries two wheel loads plus its own weight on two rails.
     expected = (2 * wheel_load + 2 * track.mass * 9.80665) / (2 * track.stiffness)
     assert static['track1.z'] == pytest.approx(-expected, rel=1e-9)
+
+
+def test_axle_box_amplification_peaks_where_the_seed_measured_it() -> None:
+    # Seed 001 (measured): abnormal axle-box vibration near 40 Hz above 350 km/h, strongest at 400.
+    # Amplification = axle-box RMS / RMS of the bare eccentricity acceleration (omega^2 A).
+    model = build_model(load_preset('high_speed_slab_track'))
+    amplitude = 0.05e-3
+    kmh = np.arange(200.0, 501.0, 12.5)
+    speeds = kmh * KMH
+    result = sweep(model, Excitation((WheelOutOfRoundness(1, amplitude),)), speeds, 'bogie1/axle1')
+    omega = speeds / model.rolling_radius
+    amplification = result.rms / (omega**2 * amplitude / np.sqrt(2))
+    peak = int(np.argmax(amplification))
+    assert 350 <= kmh[peak] <= 425
+    assert 36 <= result.dominant_hz[kmh == 400][0] <= 42
+    assert amplification[peak] > 1.5 * amplification[0]

@@ -110,3 +110,13 @@ def test_response_scales_linearly_with_the_eccentricity() -> None:
         preset = load_preset('suspended_monorail', [f'excitation.oor.amplitude={amp}'])
         results.append(sweep(build_model(preset), default_excitation(preset), kmh * KMH).rms[0])
     assert results[1] == pytest.approx(2 * results[0], rel=1e-12)
+
+
+def test_units_at_crawling_speed_the_floor_follows_the_wheel() -> None:
+    # Far below every mode the car body follows the eccentric wheel: a = omega^2 A (m/s^2 from m).
+    preset = load_preset('suspended_monorail')
+    model = build_model(preset)
+    v = 0.5 * KMH
+    result = sweep(model, default_excitation(preset), [v])
+    omega = v / model.rolling_radius
+    assert result.peak[0] == pytest.approx(omega**2 * 2e-3, rel=0.01)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,10 +120,11 @@ def run(args: argparse.Namespace) -> int:
     plan = _plan(args)
     model = build_model(preset)
     excitation = default_excitation(preset, seed=args.seed)
-    sim = Simulator(model, excitation, sample_rate=args.rate, seed=args.seed)
+    sim = Simulator(model, excitation, sample_rate=args.rate, seed=args.seed, wheel_loads=True)
     layout = load_layout()
     chunk = max(args.block_size, round(CHUNK_S * args.rate) // args.block_size * args.block_size)
     sumsq = np.zeros(len(sim.outputs))
+    min_load = np.inf
     meta = {
         'preset': preset.name,
         'overrides': {p.key: p.value for p in preset.params.values() if p.overridden},
@@ -141,6 +143,8 @@ def run(args: argparse.Namespace) -> int:
             block = sim.step(n, plan.profile)
             _write_chunk(bag, block, layout, args)
             sumsq += np.sum(block.accel**2, axis=0)
+            if block.wheel_load is not None:
+                min_load = min(min_load, float(np.min(block.wheel_load)))
             done += n
             bar.update(n / args.rate)
         counts = dict(bag.counts)
@@ -159,7 +163,14 @@ def run(args: argparse.Namespace) -> int:
         'overrides': meta['overrides'],
         'messages': counts,
         'rms_mps2': rms,
+        'min_wheel_load_n': min_load,
+        'lift_off': min_load < 0.0,
     }
+    if min_load < 0.0:
+        sys.stderr.write(
+            f'railtwin simulate: warning: a wheel load went negative ({min_load:.4g} N): the linear '
+            'contact model is not valid there (tyre lift-off / loss of contact)\n'
+        )
     if args.json:
         print_json(summary)
         return 0

@@ -16,7 +16,8 @@ velocities, mapped DOF by DOF by name (new DOFs start at rest in their new equil
 
 Sensor noise (off unless ``noise.std`` > 0 or given): white Gaussian noise of that standard
 deviation (m/s^2), independent per channel and sample, from a ``numpy.random.Generator`` seeded
-with ``seed``. The model is linear: tyre lift-off and wheel-rail loss of contact are not modelled.
+with ``seed``. The model is linear: tyre lift-off and wheel-rail loss of contact are not modelled; ask for
+``wheel_loads`` to see the total contact loads and whether one went negative (``lift_off``).
 """
 
 from __future__ import annotations
@@ -56,6 +57,8 @@ class SimBlock:
         speed: Speed (m/s), shape (N,).
         outputs: (location, axis) of every column of ``accel``.
         accel: Acceleration along the vehicle axis (m/s^2), shape (N, n_outputs).
+        wheel_load: Total vertical load of every contact, static plus dynamic (N), shape
+            (N, n_contacts), when the simulator was asked for it; negative means lift-off.
     """
 
     first_sample_index: int
@@ -65,6 +68,12 @@ class SimBlock:
     speed: FloatArray
     outputs: tuple[tuple[str, Axis], ...]
     accel: FloatArray
+    wheel_load: FloatArray | None = None
+
+    @property
+    def lift_off(self) -> bool:
+        """True when a wheel load went negative: the linear contact model is then not valid."""
+        return self.wheel_load is not None and bool(np.any(self.wheel_load < 0.0))
 
     @property
     def n_samples(self) -> int:
@@ -122,9 +131,12 @@ class _Bound:
     static: FloatArray
     YD: FloatArray
     silent: npt.NDArray[np.bool_]
+    n_accel: int
 
     @classmethod
-    def of(cls, model: Model, evaluators: tuple[Evaluator, ...], h: float) -> _Bound:
+    def of(
+        cls, model: Model, evaluators: tuple[Evaluator, ...], h: float, *, wheel_loads: bool = False
+    ) -> _Bound:
         form = modal_form(model)
         n = len(model.dofs)
         S = model.output_matrix()
@@ -141,6 +153,9 @@ class _Bound:
         for g in G:
             reach = np.maximum(reach, np.max(np.abs(g[:m]) + np.abs(g[m:]), axis=1, initial=0.0))
         silent = reach <= _SILENT * max(float(np.max(reach, initial=0.0)), np.finfo(float).tiny)
+        YD = np.hstack([Ys, *D])
+        if wheel_loads:
+            YD = np.vstack([YD, _wheel_load_rows(model, form, evaluators)])
         return cls(
             model=model,
             form=form,
@@ -150,8 +165,9 @@ class _Bound:
             D=D,
             Y=Ys,
             static=np.linalg.solve(model.K, model.gravity_load()),
-            YD=np.hstack([Ys, *D]),
+            YD=YD,
             silent=silent,
+            n_accel=Ys.shape[0],
         )
 
     def modal_input(self, basis: list[FloatArray]) -> ComplexArray:
@@ -181,6 +197,22 @@ class _Bound:
         return self.form.project(np.concatenate([q, np.zeros(n)]))
 
 
+def _wheel_load_rows(model: Model, form: ModalForm, evaluators: tuple[Evaluator, ...]) -> FloatArray:
+    """Rows giving the dynamic contact compression forces from [Re eta; Im eta; basis...].
+
+    Contact i (stiffness k_i, damping c_i, direction d_i = a_i - b_i over the DOFs) carries the
+    dynamic load ``F_i = -k_i (d_i q - u_i) - c_i (d_i q' - u_i')`` (N, compression positive).
+    """
+    Vw = form.V * form.weight
+    X = np.hstack([Vw.real, -Vw.imag])  # x = X [Re eta; Im eta]
+    d = np.array([model.vector(c.a) - model.vector(c.b) for c in model.contacts])
+    k = np.array([c.stiffness for c in model.contacts])
+    c = np.array([c.damping for c in model.contacts])
+    state_rows = -np.hstack([k[:, None] * d, c[:, None] * d]) @ X
+    input_map = np.hstack([np.diag(k), np.diag(c)])
+    return np.hstack([state_rows, *(input_map @ e.matrix for e in evaluators)])
+
+
 class Simulator:
     """Time-domain simulator streaming blocks at the sensor locations.
 
@@ -190,6 +222,9 @@ class Simulator:
         sample_rate: Output sampling rate (Hz).
         seed: Seed of the sensor-noise generator.
         noise_std: Sensor-noise standard deviation (m/s^2); default: the preset's ``noise.std``.
+        wheel_loads: Also compute the total load of every contact (``SimBlock.wheel_load``) to
+            check for tyre lift-off or loss of wheel-rail contact, which the linear model does
+            not represent (a negative load means the results are not valid there).
     """
 
     def __init__(
@@ -200,6 +235,7 @@ class Simulator:
         sample_rate: float = 2000.0,
         seed: int | None = None,
         noise_std: float | None = None,
+        wheel_loads: bool = False,
     ) -> None:
         if not sample_rate > 0:
             msg = f'simulator: sample rate {sample_rate} Hz must be > 0'
@@ -210,7 +246,8 @@ class Simulator:
         self._noise = noise_std
         self._excitation = excitation
         evaluators = tuple(c.evaluator(model, self.sample_rate) for c in excitation.components)
-        self._bound = _Bound.of(model, evaluators, self._h)
+        self._wheel_loads = wheel_loads
+        self._bound = _Bound.of(model, evaluators, self._h, wheel_loads=wheel_loads)
         self._index = 0
         self._distance = 0.0
         self._speed = 0.0
@@ -281,11 +318,16 @@ class Simulator:
         else:
             bound.foh.run_real(r, self._eta, self._r_last, states, bound.silent)
         y = bound.outputs(stacked)
+        loads = None
+        if self._wheel_loads:
+            static = np.array([c.static_load for c in bound.model.contacts])
+            loads = y[bound.n_accel :].T + static
+            y = y[: bound.n_accel]
         std = self._noise_std()
         if std > 0.0:
             y += std * self._rng.standard_normal(y.shape)
         # accel is (N, n_outputs) as a transposed view: each output column is contiguous.
-        block = SimBlock(self._index, self.sample_rate, t, s, v, self.outputs, y.T)
+        block = SimBlock(self._index, self.sample_rate, t, s, v, self.outputs, y.T, loads)
         self._eta = states[:m, -1] + 1j * states[m:, -1]
         self._r_last = r[:, -1].copy()
         self._b_last = [b[:, -1:].copy() for b in basis]
@@ -302,7 +344,7 @@ class Simulator:
         else:
             self._excitation = excitation
             evaluators = tuple(c.evaluator(model, self.sample_rate) for c in excitation.components)
-        new = _Bound.of(model, evaluators, self._h)
+        new = _Bound.of(model, evaluators, self._h, wheel_loads=self._wheel_loads)
         self._bound = new
         if self._eta is None:
             return
