@@ -231,3 +231,18 @@ def test_wheel_loads_obey_newton_and_flag_lift_off() -> None:
     # A 20 mm eccentricity at 60 km/h unloads the tyres completely: flagged, not hidden.
     rough = load_preset('suspended_monorail', ['excitation.oor.amplitude=0.02'])
     assert Simulator(model, default_excitation(rough), wheel_loads=True).step(8000, 60 * KMH).lift_off
+
+
+def test_stiffness_variation_becomes_an_equivalent_profile() -> None:
+    # Static deflection P / k(x) with k(x) = k (1 + e sin): first-order amplitude P e / k
+    # (the second-order residue is e / 2 = 1 % of it).
+    ribs = PeriodicFeature.from_stiffness_variation(
+        'ribs', 1.6, static_load=20e3, stiffness=50e6, variation=0.02
+    )
+    x = np.linspace(0.0, 3.2, 801)
+    z, _ = ribs.profile(x)
+    exact = -20e3 / (50e6 * (1 + 0.02 * np.sin(2 * np.pi * x / 1.6)))
+    exact -= exact.mean()
+    assert np.max(np.abs(z - exact)) < 0.02 * np.max(np.abs(exact))
+    with pytest.raises(RailtwinError, match='variation'):
+        PeriodicFeature.from_stiffness_variation('ribs', 1.6, static_load=1.0, stiffness=1.0, variation=1.5)

@@ -238,6 +238,37 @@ class PeriodicFeature:
             msg = f'feature {self.name}: length {self.length:g} m must be in (0, spacing {self.spacing:g} m]'
             raise PresetError(msg)
 
+    @classmethod
+    def from_stiffness_variation(
+        cls,
+        name: str,
+        spacing: float,
+        *,
+        static_load: float,
+        stiffness: float,
+        variation: float,
+        offset: float = 0.0,
+    ) -> PeriodicFeature:
+        """Equivalent profile of a support stiffness varying as ``k (1 + variation sin(2 pi x / spacing))``.
+
+        Under the static wheel load P the track deflects ``P / k(x)``, i.e. to first order in the
+        variation ``P / k - (P variation / k) sin(2 pi x / spacing)``: a harmonic profile of
+        amplitude ``P variation / k`` (a stiffer spot stands higher). The parametric (time-varying
+        stiffness) effect is neglected, which is consistent to first order for small variations.
+
+        Args:
+            name: Feature name (e.g. ``ribs``).
+            spacing: Repeat distance (m).
+            static_load: Static wheel load P (N).
+            stiffness: Mean support stiffness under one wheel k (N/m).
+            variation: Relative stiffness variation (1), |variation| < 1.
+            offset: Track position of the first stiffest point minus a quarter spacing (m).
+        """
+        if not (stiffness > 0 and abs(variation) < 1):
+            msg = f'feature {name}: need stiffness > 0 and |variation| < 1 (got {stiffness:g}, {variation:g})'
+            raise PresetError(msg)
+        return cls(name, spacing, static_load * variation / stiffness, 'harmonic', offset=offset)
+
     def profile(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Profile (m) and slope (1) at track positions x (m)."""
         xi = np.mod(x - self.offset, self.spacing)

@@ -4,6 +4,13 @@ Common layout of the car: bogie 1 leads at ``x = +d/2``, bogie 2 trails at ``x =
 bogie distance); axle 1 of a bogie leads at ``x_bogie + b/2``, axle 2 trails at ``x_bogie - b/2``
 (b the wheel base). Two wheels (left, right) sit side by side at each axle position.
 
+Lumping: in the suspended monorail the bolster and the hanging device are lumped into the car
+body (the hanging device joins bolster and body through pins turning about x only, so
+vertically they move with the body; seed 000 gives them no mass of their own), and the driving
+wheels into the bogie frame (the solid tyres are the primary suspension). In the slab-track car
+the axle boxes are lumped into their wheelset (they follow it vertically), and the two rails
+under a wheelset into one track body (left and right move alike in a vertical model).
+
 Sensor points (layout locations, vertical channels only):
 
 - ``bogieN/axleK``: the wheelset (axle box) where the vehicle has one (slab track: the axle
