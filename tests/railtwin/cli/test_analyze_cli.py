@@ -136,6 +136,8 @@ def test_text_output_lists_detections_and_table(tmp_path: Path, capsys: pytest.C
         (['analyze', '{meas}', '--spacing', 'ribs'], 'expected NAME=METRES'),
         (['analyze', '{meas}', '--twin', 'no_such_preset'], 'no_such_preset'),
         (['analyze', '{meas}', '--rolling-radius', '-1'], 'rolling radius'),
+        (['analyze', '{meas}', '--segment-s', '9'], 'segment_s=9.0'),
+        (['analyze', '{meas}', '--overlap', '1'], 'overlap'),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(

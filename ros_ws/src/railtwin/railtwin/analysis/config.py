@@ -70,13 +70,16 @@ class BandConfig:
         """Raise AnalysisConfigError when the band does not fit the sampling rate (Hz)."""
         where = f'analysis band {self.name!r}'
         if not 0 < self.f_low < self.f_high:
-            msg = f'{where}: need 0 < f_low < f_high, got {self.f_low=} {self.f_high=}'
+            msg = f'{where}: need 0 < f_low < f_high, got f_low={self.f_low} f_high={self.f_high}'
             raise AnalysisConfigError(msg)
         if self.f_high >= sample_rate / 2:
             msg = f'{where}: f_high {self.f_high} Hz is not below the Nyquist frequency {sample_rate / 2} Hz'
             raise AnalysisConfigError(msg)
         if not 0 < self.segment_s <= self.window_s:
-            msg = f'{where}: need 0 < segment_s <= window_s, got {self.segment_s=} {self.window_s=}'
+            msg = (
+                f'{where}: need 0 < segment_s <= window_s, got segment_s={self.segment_s} '
+                f'window_s={self.window_s}'
+            )
             raise AnalysisConfigError(msg)
         if self.f_low < 2.0 / self.window_s:
             msg = f'{where}: f_low {self.f_low} Hz is below two lines of a {self.window_s} s window'
@@ -85,7 +88,7 @@ class BandConfig:
             msg = f'{where}: overlap {self.overlap} must be in [0, 1)'
             raise AnalysisConfigError(msg)
         if not 0 < self.update_s <= self.window_s:
-            msg = f'{where}: need 0 < update_s <= window_s, got {self.update_s=}'
+            msg = f'{where}: need 0 < update_s <= window_s, got update_s={self.update_s}'
             raise AnalysisConfigError(msg)
         if self.places is not None and not set(self.places) <= set(PLACES):
             msg = f'{where}: unknown place(s) in {self.places} (expected {", ".join(PLACES)})'

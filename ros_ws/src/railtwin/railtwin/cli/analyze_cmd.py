@@ -17,7 +17,14 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from railtwin.analysis.config import DEFAULT_TRACK_SPACINGS, AnalysisConfig, DetectorConfig
+from railtwin.analysis.config import (
+    DEFAULT_TRACK_SPACINGS,
+    HIGH_BAND,
+    LOW_BAND,
+    WINDOW_TYPES,
+    AnalysisConfig,
+    DetectorConfig,
+)
 from railtwin.analysis.detectors import ModeLike
 from railtwin.analysis.engine import Analyzer
 from railtwin.bag.codec import block_from_msg, odom_from_msg
@@ -64,6 +71,20 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default=DetectorConfig().wavelength_systematic,
         metavar='FRACTION',
         help='relative systematic uncertainty of a wavelength (speed calibration, radius); default 0.01',
+    )
+    low = LOW_BAND
+    p.add_argument('--window', choices=WINDOW_TYPES, default='hann', help='window function of the spectra')
+    p.add_argument(
+        '--window-s', type=float, default=low.window_s, metavar='S', help='low-band window length (s)'
+    )
+    p.add_argument(
+        '--segment-s', type=float, default=low.segment_s, metavar='S', help='low-band Welch segment (s)'
+    )
+    p.add_argument(
+        '--overlap', type=float, default=low.overlap, metavar='FRACTION', help='Welch segment overlap'
+    )
+    p.add_argument(
+        '--update-s', type=float, default=low.update_s, metavar='S', help='low-band update interval (s)'
     )
     add_json_flag(p)
     p.set_defaults(func=run)
@@ -141,8 +162,17 @@ def run(args: argparse.Namespace) -> int:  # noqa: C901  # the command's one flo
         raise RailtwinError(msg)
     radius = args.rolling_radius if args.rolling_radius is not None else twin.rolling_radius
     spacings = _parse_spacings(args.spacing) or twin.spacings or dict(DEFAULT_TRACK_SPACINGS)
+    low = replace(
+        LOW_BAND,
+        window_s=args.window_s,
+        segment_s=args.segment_s,
+        overlap=args.overlap,
+        update_s=args.update_s,
+    )
     config = AnalysisConfig(
-        detector=replace(DetectorConfig(), wavelength_systematic=args.wavelength_uncertainty)
+        bands=(low, HIGH_BAND),
+        window=args.window,
+        detector=replace(DetectorConfig(), wavelength_systematic=args.wavelength_uncertainty),
     )
     analyzer = Analyzer(config, layout, modes=twin.modes, rolling_radius=radius, track_spacings=spacings)
     with ExitStack() as stack:
