@@ -154,6 +154,7 @@ def run(args: argparse.Namespace) -> int:
     }
     summary = {
         'bag': str(args.out),
+        'synthetic': True,
         'preset': preset.name,
         'duration_s': plan.n_samples / args.rate,
         'samples': plan.n_samples,
@@ -175,7 +176,8 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary)
         return 0
     print(
-        f'wrote {args.out}: {plan.n_samples} samples at {args.rate:g} Hz, {sim.distance:.1f} m, '
+        f'wrote {args.out} (synthetic, simulated): {plan.n_samples} samples at {args.rate:g} Hz, '
+        f'{sim.distance:.1f} m, '
         f'{sum(counts.values())} messages'
     )
     print_table(['channel', 'rms (m/s^2)'], [[k, v] for k, v in rms.items()])
