@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 from railtwin.dynamics import (
     Excitation,
+    Simulator,
     WheelOutOfRoundness,
     build_model,
+    default_excitation,
     load_preset,
     modal_analysis,
     sweep,
@@ -147,3 +149,21 @@ def test_axle_box_amplification_peaks_where_the_seed_measured_it() -> None:
     assert 350 <= kmh[peak] <= 425
     assert 36 <= result.dominant_hz[kmh == 400][0] <= 42
     assert amplification[peak] > 1.5 * amplification[0]
+
+
+def test_random_irregularity_rms_agrees_between_time_and_frequency_domain() -> None:
+    # The realised profile repeats every 1024 m: over one period the steady-state RMS of the
+    # time-domain run equals the power sum of the lines (Parseval), up to the first-order hold,
+    # which attenuates the 50-100 Hz lines of the axle box by about 1 % at 2 kHz.
+    preset = load_preset('high_speed_slab_track', ['excitation.oor.amplitude=0'])
+    model = build_model(preset)
+    excitation = default_excitation(preset, seed=2)
+    profile = excitation.components[0].profile  # type: ignore[attr-defined]
+    v = 200 * KMH
+    settle, period = 6000, round(profile.period / v * 2000)
+    sim = Simulator(model, excitation)
+    sim.step(settle, v)
+    block = sim.step(period, v)
+    expected = sweep(model, excitation, [v], 'bogie1/axle1').rms[0]
+    measured = float(np.sqrt(np.mean(block.series('bogie1/axle1') ** 2)))
+    assert measured == pytest.approx(expected, rel=0.02)

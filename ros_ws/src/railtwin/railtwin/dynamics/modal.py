@@ -176,7 +176,7 @@ def _mode(model: Model, lam: complex, phi: ComplexArray) -> Mode:
     rotated = phi * np.exp(-1j * np.angle(phi[j]))
     real = np.real(rotated)
     real = real / (np.max(np.abs(real)) or 1.0)
-    shape = {d.name: round(float(v), 4) for d, v in zip(model.dofs, real, strict=True)}
+    shape = {d.name: round(float(v), 4) + 0.0 for d, v in zip(model.dofs, real, strict=True)}  # no -0.0
     omega = abs(lam)
     zeta = -lam.real / omega if omega > 0 else 1.0
     return Mode(
