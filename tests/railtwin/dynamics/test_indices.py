@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from railtwin.dynamics import rms, sperling, sperling_weight
+from railtwin.dynamics.indices import SperlingWindows, sperling_lines
 
 FS = 2000.0
 
@@ -42,3 +43,22 @@ def test_weighting_favours_a_few_hertz_and_vertical_is_lateral_over_1_25() -> No
     np.testing.assert_allclose(lateral / vertical, 1.25)
     assert vertical[1] > vertical[0]
     assert vertical[1] > vertical[2]
+
+
+def test_sperling_of_lines_equals_that_of_the_sampled_signal() -> None:
+    signal = _sine(0.3, 4.0) + _sine(0.1, 12.0)
+    from_lines = sperling_lines(np.array([0.3, 0.1]), np.array([4.0, 12.0]))
+    assert from_lines == pytest.approx(sperling(signal, FS), rel=1e-6)
+
+
+def test_windowed_sperling_does_not_depend_on_the_chunking() -> None:
+    rng = np.random.default_rng(4)
+    signal = rng.standard_normal(int(25 * FS)) * 0.1  # synthetic noise, 25 s
+    whole = SperlingWindows(FS, window_s=10.0)
+    whole.push(signal)
+    chunked = SperlingWindows(FS, window_s=10.0)
+    for part in np.array_split(signal, 37):
+        chunked.push(part)
+    assert len(whole.values) == 2
+    assert chunked.values == whole.values
+    assert whole.values[0] == pytest.approx(sperling(signal[: int(10 * FS)], FS))

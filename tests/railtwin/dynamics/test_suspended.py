@@ -18,6 +18,7 @@ from railtwin.dynamics import (
     load_preset,
     modal_analysis,
     rolling_radius,
+    sperling,
     sweep,
 )
 from railtwin.dynamics.track import series
@@ -120,3 +121,13 @@ def test_units_at_crawling_speed_the_floor_follows_the_wheel() -> None:
     result = sweep(model, default_excitation(preset), [v])
     omega = v / model.rolling_radius
     assert result.peak[0] == pytest.approx(omega**2 * 2e-3, rel=0.01)
+
+
+def test_steady_state_sperling_matches_the_time_domain() -> None:
+    preset = load_preset('suspended_monorail')
+    model = build_model(preset)
+    v = 20 * KMH
+    expected = sweep(model, default_excitation(preset), [v]).sperling[0]
+    y = Simulator(model, default_excitation(preset)).step(44000, v).series('floor/mid')[4000:]
+    assert sperling(y, 2000.0) == pytest.approx(expected, rel=0.01)
+    assert expected > 4  # 2 mm eccentricity at resonance: beyond "harmful" on the Sperling scale

@@ -28,6 +28,7 @@ from railtwin.dynamics import (
     load_speed_profile,
 )
 from railtwin.dynamics.cli_support import KMH, add_preset_args, preset_from_args
+from railtwin.dynamics.indices import SperlingWindows
 from railtwin.dynamics.speed import SpeedProfile
 from railtwin.errors import RailtwinError
 from railtwin.layout import Layout, load_layout
@@ -36,6 +37,7 @@ from railtwin.topics import accel_topic, odom_topic
 
 ORDER = 44
 ODOM_RATE = 50.0
+SPERLING_WINDOW_S = 10.0
 CHUNK_S = 1.0
 
 
@@ -114,6 +116,10 @@ def _write_chunk(bag: BagWriter, block: SimBlock, layout: Layout, args: argparse
         bag.write_odom(odom_topic('sim'), OdomSample(stamp, float(block.distance[j]), float(block.speed[j])))
 
 
+def _mean(values: list[float]) -> float | None:
+    return float(np.mean(values)) if values else None
+
+
 def run(args: argparse.Namespace) -> int:
     """Simulate and write the bag; print a summary."""
     preset = preset_from_args(args)
@@ -124,6 +130,11 @@ def run(args: argparse.Namespace) -> int:
     layout = load_layout()
     chunk = max(args.block_size, round(CHUNK_S * args.rate) // args.block_size * args.block_size)
     sumsq = np.zeros(len(sim.outputs))
+    floors = {k: j for j, k in enumerate(sim.outputs) if k[0].startswith('floor/')}
+    ride = {
+        k: SperlingWindows(args.rate, SPERLING_WINDOW_S, 'vertical' if k[1] == 'z' else 'lateral')
+        for k in floors
+    }
     min_load = np.inf
     meta = {
         'preset': preset.name,
@@ -143,6 +154,8 @@ def run(args: argparse.Namespace) -> int:
             block = sim.step(n, plan.profile)
             _write_chunk(bag, block, layout, args)
             sumsq += np.sum(block.accel**2, axis=0)
+            for key, j in floors.items():
+                ride[key].push(block.accel[:, j])
             if block.wheel_load is not None:
                 min_load = min(min_load, float(np.min(block.wheel_load)))
             done += n
@@ -164,6 +177,14 @@ def run(args: argparse.Namespace) -> int:
         'overrides': meta['overrides'],
         'messages': counts,
         'rms_mps2': rms,
+        'sperling_wz': {
+            f'{loc} {axis}': {
+                'windows': len(w.values),
+                'mean': _mean(w.values),
+                'max': max(w.values, default=None),
+            }
+            for (loc, axis), w in ride.items()
+        },
         'min_wheel_load_n': min_load,
         'lift_off': min_load < 0.0,
     }

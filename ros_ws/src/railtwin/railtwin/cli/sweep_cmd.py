@@ -56,8 +56,9 @@ def run(args: argparse.Namespace) -> int:
             f'{r["dominant_hz"]:.4g}',
             r['rms_mps2'],
             r['peak_mps2'],
+            f'{r["sperling_wz"]:.3f}',
         ]
         for r in result.records()
     ]
-    print_table(['km/h', 'f_exc (Hz)', 'f_dom (Hz)', 'rms (m/s^2)', 'peak (m/s^2)'], rows)
+    print_table(['km/h', 'f_exc (Hz)', 'f_dom (Hz)', 'rms (m/s^2)', 'peak (m/s^2)', 'Wz'], rows)
     return 0

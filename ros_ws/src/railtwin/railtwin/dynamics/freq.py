@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railtwin.dynamics.excitation import Excitation, Harmonics
+from railtwin.dynamics.indices import Direction, sperling_lines
 from railtwin.dynamics.modal import ComplexArray, state_space
 from railtwin.dynamics.model import FloatArray, Model
 from railtwin.errors import RailtwinError
@@ -39,6 +40,8 @@ class SweepResult:
         dominant_hz: Frequency of the strongest response line at each speed (Hz).
         rms: RMS acceleration (m/s^2).
         peak: Peak acceleration (m/s^2).
+        sperling: Sperling index Wz of the steady-state lines (vertical weighting for z,
+            lateral for x and y), 0.5-40 Hz.
     """
 
     location: str
@@ -48,6 +51,7 @@ class SweepResult:
     dominant_hz: FloatArray
     rms: FloatArray
     peak: FloatArray
+    sperling: FloatArray
 
     def records(self) -> list[dict[str, float]]:
         """One record per speed (km/h at the surface, SI otherwise)."""
@@ -59,9 +63,16 @@ class SweepResult:
                 'dominant_hz': float(fd),
                 'rms_mps2': float(r),
                 'peak_mps2': float(p),
+                'sperling_wz': float(w),
             }
-            for v, fe, fd, r, p in zip(
-                self.speeds, self.excitation_hz, self.dominant_hz, self.rms, self.peak, strict=True
+            for v, fe, fd, r, p, w in zip(
+                self.speeds,
+                self.excitation_hz,
+                self.dominant_hz,
+                self.rms,
+                self.peak,
+                self.sperling,
+                strict=True,
             )
         ]
 
@@ -123,14 +134,16 @@ def sweep(
     lines = _merge(excitation.harmonics(model))
     if lines.wavenumber.size == 0:
         zeros = np.zeros_like(speeds)
-        return SweepResult(location, axis, speeds, zeros, zeros, zeros, zeros.copy())
+        return SweepResult(location, axis, speeds, zeros, zeros, zeros, zeros.copy(), zeros.copy())
     Y = line_response(model, lines, speeds, model.vector(points[(location, axis)]))
     to_hz = lines.wavenumber / (2.0 * math.pi)
     strongest_input = int(np.argmax(np.max(np.abs(lines.amplitude), axis=1)))
     excitation_hz = speeds * to_hz[strongest_input]
     dominant_hz = speeds * to_hz[np.argmax(np.abs(Y), axis=1)]
     rms = np.sqrt(np.sum(np.abs(Y) ** 2, axis=1) / 2.0)
-    return SweepResult(location, axis, speeds, excitation_hz, dominant_hz, rms, _peaks(Y, lines))
+    direction: Direction = 'vertical' if axis == 'z' else 'lateral'
+    wz = np.array([sperling_lines(np.abs(Y[i]), speeds[i] * to_hz, direction) for i in range(speeds.size)])
+    return SweepResult(location, axis, speeds, excitation_hz, dominant_hz, rms, _peaks(Y, lines), wz)
 
 
 def _peaks(Y: ComplexArray, lines: Harmonics) -> FloatArray:

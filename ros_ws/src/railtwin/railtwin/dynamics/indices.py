@@ -10,6 +10,7 @@ Scale: 1 just noticeable, 2.5 pronounced, 3 strong but tolerable, 3.5 unpleasant
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -61,3 +62,44 @@ def sperling(
     keep = (f >= band[0]) & (f <= band[1])
     total = float(np.sum((amp[keep] * sperling_weight(f[keep], direction)) ** 2))
     return float(total**_EXPONENT)
+
+
+def sperling_lines(
+    amplitudes: FloatArray, frequencies: FloatArray, direction: Direction = 'vertical'
+) -> float:
+    """Sperling index of spectral lines: amplitudes (m/s^2, peak) at frequencies (Hz), 0.5-40 Hz."""
+    a = np.asarray(amplitudes, dtype=np.float64) * _CM
+    f = np.asarray(frequencies, dtype=np.float64)
+    keep = (f >= 0.5) & (f <= 40.0)  # noqa: PLR2004  # the band the weighting is meant for
+    return float(np.sum((a[keep] * sperling_weight(f[keep], direction)) ** 2) ** _EXPONENT)
+
+
+@dataclass
+class SperlingWindows:
+    """Sperling index over consecutive windows of a stream, with bounded memory.
+
+    Args:
+        sample_rate: Sampling rate (Hz).
+        window_s: Window length (s); each full window gives one value.
+        direction: Weighting.
+    """
+
+    sample_rate: float
+    window_s: float = 10.0
+    direction: Direction = 'vertical'
+    values: list[float] = field(default_factory=list)
+    _buffer: list[FloatArray] = field(default_factory=list)
+    _count: int = 0
+
+    def push(self, samples: FloatArray) -> None:
+        """Add samples (m/s^2); every completed window appends its index to ``values``."""
+        size = round(self.window_s * self.sample_rate)
+        data = np.asarray(samples, dtype=np.float64).ravel()
+        while data.size:
+            take = min(size - self._count, data.size)
+            self._buffer.append(data[:take])
+            self._count += take
+            data = data[take:]
+            if self._count == size:
+                self.values.append(sperling(np.concatenate(self._buffer), self.sample_rate, self.direction))
+                self._buffer, self._count = [], 0
