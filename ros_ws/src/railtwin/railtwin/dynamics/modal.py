@@ -14,6 +14,9 @@ largest share, except that a mode whose energy lies mostly in the wheelsets and 
 (> 50 %) is ``p2`` when wheelset and track move in phase (the unsprung mass bouncing on the track
 stiffness), and ``track`` when they move in antiphase (the rail mass vibrating between the
 contact and the fasteners). Beam spans add ``beam_bending`` modes (closed form, one-way coupling).
+
+Frequencies are ``|lambda| / (2 pi)`` and damping ratios ``-Re(lambda) / |lambda|``; an
+overdamped pair (two real eigenvalues) appears as two modes of damping ratio 1.
 """
 
 from __future__ import annotations
@@ -181,7 +184,7 @@ def _mode(model: Model, lam: complex, phi: ComplexArray) -> Mode:
     zeta = -lam.real / omega if omega > 0 else 1.0
     return Mode(
         frequency_hz=omega / (2.0 * math.pi),
-        damping_ratio=float(zeta),
+        damping_ratio=float(zeta) + 0.0,
         kind=kind,
         label=_label(model, kind, shape),
         shape=shape,
