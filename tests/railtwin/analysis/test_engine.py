@@ -175,3 +175,15 @@ def test_state_summary_is_plain_json_and_reset_forgets() -> None:
     an.reset()
     assert an.state_summary()['streams'] == {}
     assert an.resets == 1
+
+
+def test_detectors_go_stale_without_data() -> None:
+    an = Analyzer(rolling_radius=R)
+    for b in _noise_blocks(5.0):
+        an.feed_block('measured', b)
+    now = an.poll().detector_status
+    assert now['measured/wheel_eccentricity'].level == 'STALE'  # no odometry
+    assert now['measured/fixed_band'].level == 'OK'
+    later = an.poll(T0 + 60 * 10**9).detector_status
+    assert later['measured/fixed_band'].level == 'STALE'
+    assert 'no data' in later['measured/fixed_band'].message

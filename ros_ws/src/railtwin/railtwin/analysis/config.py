@@ -54,6 +54,9 @@ class BandConfig:
         min_evidence_windows: Windows of this band a finding needs before it can be raised.
         places: Kinds of location analysed in this band (``axle box``, ``bogie``, ``floor``);
             None: every location.
+        history_records: Evidence records kept for this band; None: the detector default.
+            The detectors run over the whole history at every update, so a band updated
+            often keeps a shorter one.
     """
 
     name: str
@@ -65,6 +68,7 @@ class BandConfig:
     update_s: float = 1.0
     min_evidence_windows: int = 3
     places: tuple[Place, ...] | None = None
+    history_records: int | None = None
 
     def check(self, sample_rate: float) -> None:
         """Raise AnalysisConfigError when the band does not fit the sampling rate (Hz)."""
@@ -93,6 +97,9 @@ class BandConfig:
         if self.places is not None and not set(self.places) <= set(PLACES):
             msg = f'{where}: unknown place(s) in {self.places} (expected {", ".join(PLACES)})'
             raise AnalysisConfigError(msg)
+        if self.history_records is not None and self.history_records < 64:  # noqa: PLR2004
+            msg = f'{where}: history_records {self.history_records} must be >= 64'
+            raise AnalysisConfigError(msg)
         if self.min_evidence_windows < 1:
             msg = f'{where}: min_evidence_windows {self.min_evidence_windows} must be >= 1'
             raise AnalysisConfigError(msg)
@@ -107,8 +114,8 @@ class BandConfig:
 #: 0.15 % at 1.7 Hz (the 10 km/h line of seed 000).
 LOW_BAND = BandConfig('low', 0.5, 20.0, window_s=4.0, segment_s=2.0, overlap=0.5, update_s=1.0)
 #: The P2 band (20-100 Hz): short windows so that a 40 Hz line is seen within 1 s; at the
-#: axle boxes only, where the P2 resonance of the unsprung mass shows (and to keep the cost
-#: of four updates a second low).
+#: axle boxes only, where the P2 resonance of the unsprung mass shows; a shorter evidence
+#: history (4096 records: about 30-90 s at four axle boxes) keeps four updates a second cheap.
 HIGH_BAND = BandConfig(
     'high',
     20.0,
@@ -119,6 +126,7 @@ HIGH_BAND = BandConfig(
     update_s=0.25,
     min_evidence_windows=3,
     places=('axle box',),
+    history_records=4096,
 )
 
 

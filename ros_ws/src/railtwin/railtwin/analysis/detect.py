@@ -76,7 +76,7 @@ class DetectorBank:
         state.evaluated_ns[band.name] = now_ns
         records = store.records()
         cfg = self.cfg
-        ctx = Context(
+        ctx = Context.build(
             source=source,
             band=band.name,
             now_ns=now_ns,
@@ -97,6 +97,7 @@ class DetectorBank:
             ),
             min_windows=band.min_evidence_windows,
             rolling_radius=self.rolling_radius,
+            cfg=cfg,
         )
         proposals: list[Candidate] = []
         for det in self.detectors.values():
@@ -177,16 +178,25 @@ class DetectorBank:
                 out[source] = max(state.root.values(), key=lambda r: (r.several_speeds, r.windows))
         return out
 
-    def status(self, has_odometry: dict[str, bool], latest_ns: dict[str, int]) -> dict[str, Status]:
-        """Per ``<source>/<detector>``: OK (nothing found or disabled), WARN (active), STALE."""
+    def status(
+        self, has_odometry: dict[str, bool], latest_ns: dict[str, int], now_ns: int, timeout_s: float
+    ) -> dict[str, Status]:
+        """Status per ``<source>/<detector>``.
+
+        OK: nothing found, or disabled; WARN: a finding is active; STALE: no data of the
+        source for ``timeout_s``, or no odometry for a speed-related detector.
+        """
         out: dict[str, Status] = {}
         active = self.active_findings()
         for source in sorted(latest_ns):
+            age_s = (now_ns - latest_ns[source]) / 1e9
             for name, det in self.detectors.items():
                 key = f'{source}/{name}'
                 hits = [f for f in active if f.source == source and f.kind in DETECTOR_KINDS[name]]
                 if not getattr(det, 'enabled', True):
                     out[key] = Status('OK', _disabled_reason(name))
+                elif age_s > timeout_s:
+                    out[key] = Status('STALE', f'no data for {age_s:.1f} s')
                 elif hits:
                     best = max(hits, key=lambda f: f.confidence)
                     out[key] = Status('WARN', best.summary)

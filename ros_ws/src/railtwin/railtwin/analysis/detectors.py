@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -24,7 +24,7 @@ import numpy.typing as npt
 from railtwin.analysis.candidates import Match, WavelengthCandidate, match_line, plausible
 from railtwin.analysis.config import DetectorConfig
 from railtwin.analysis.findings import Candidate, Finding, FindingKind
-from railtwin.analysis.lines import Line, column, shared_fraction
+from railtwin.analysis.lines import Line, column, labels, shared_fraction
 
 #: Share of a line's records also in a confirmed line of the other kind above which the
 #: line is taken as a by-product of that one (a fixed band seen at speed steps forms short
@@ -59,6 +59,8 @@ class Context:
         records: Evidence records (see ``lines.FIELDS``).
         speed_lines: Lines of constant wavelength.
         fixed_lines: Lines of constant frequency.
+        speed_labels: Per record, the index of its speed line or -1.
+        fixed_labels: Per record, the index of its fixed line or -1.
         min_windows: Windows a finding needs (the band's ``min_evidence_windows``).
         rolling_radius: Rolling radius (m), or None.
     """
@@ -71,6 +73,42 @@ class Context:
     fixed_lines: list[Line]
     min_windows: int
     rolling_radius: float | None
+    speed_labels: npt.NDArray[np.intp] = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    fixed_labels: npt.NDArray[np.intp] = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    live_speed: list[Line] = field(default_factory=list)
+    live_fixed: list[Line] = field(default_factory=list)
+
+    @classmethod
+    def build(
+        cls,
+        *,
+        source: str,
+        band: str,
+        now_ns: int,
+        records: npt.NDArray[np.float64],
+        speed_lines: list[Line],
+        fixed_lines: list[Line],
+        min_windows: int,
+        rolling_radius: float | None,
+        cfg: DetectorConfig,
+    ) -> Context:
+        """A context with the line labels and the live lines worked out once."""
+        n = records.shape[0]
+        ctx = cls(
+            source=source,
+            band=band,
+            now_ns=now_ns,
+            records=records,
+            speed_lines=speed_lines,
+            fixed_lines=fixed_lines,
+            min_windows=min_windows,
+            rolling_radius=rolling_radius,
+            speed_labels=labels(speed_lines, n),
+            fixed_labels=labels(fixed_lines, n),
+        )
+        ctx.live_speed.extend(_live_speed_lines(ctx, cfg))
+        ctx.live_fixed.extend(_live_fixed_lines(ctx, cfg))
+        return ctx
 
 
 def is_confirmed(line: Line, cfg: DetectorConfig) -> bool:
@@ -93,7 +131,7 @@ def in_fixed_band(line: Line, cfg: DetectorConfig, min_windows: int) -> bool:
     return lo <= line.frequency <= hi and line.axle_windows >= min_windows
 
 
-def live_speed_lines(ctx: Context, cfg: DetectorConfig) -> list[Line]:
+def _live_speed_lines(ctx: Context, cfg: DetectorConfig) -> list[Line]:
     """Speed lines that are not by-products of a fixed line.
 
     A speed line is dropped when most of its records belong to a fixed line seen at several
@@ -101,22 +139,26 @@ def live_speed_lines(ctx: Context, cfg: DetectorConfig) -> list[Line]:
     line in the P2 band at the axle boxes: at one speed the two readings cannot be told
     apart, and there the speed-independent P2 band is the usual cause.
     """
-    fixed = [f for f in ctx.fixed_lines if is_confirmed(f, cfg)]
-    p2 = [f for f in ctx.fixed_lines if in_fixed_band(f, cfg, ctx.min_windows)]
+    fixed = [j for j, f in enumerate(ctx.fixed_lines) if is_confirmed(f, cfg)]
+    p2 = [j for j, f in enumerate(ctx.fixed_lines) if in_fixed_band(f, cfg, ctx.min_windows)]
     out = []
     for s in ctx.speed_lines:
-        if any(shared_fraction(s, f) > _SHADOW for f in fixed):
+        if any(shared_fraction(s, ctx.fixed_labels, j) > _SHADOW for j in fixed):
             continue
-        if not is_confirmed(s, cfg) and any(shared_fraction(s, f) > _SHADOW for f in p2):
+        if not is_confirmed(s, cfg) and any(shared_fraction(s, ctx.fixed_labels, j) > _SHADOW for j in p2):
             continue
         out.append(s)
     return out
 
 
-def live_fixed_lines(ctx: Context, cfg: DetectorConfig) -> list[Line]:
+def _live_fixed_lines(ctx: Context, cfg: DetectorConfig) -> list[Line]:
     """Fixed lines that are not by-products of a confirmed speed line."""
-    moving = [s for s in ctx.speed_lines if is_confirmed(s, cfg)]
-    return [f for f in ctx.fixed_lines if not any(shared_fraction(f, s) > _SHADOW for s in moving)]
+    moving = [j for j, s in enumerate(ctx.speed_lines) if is_confirmed(s, cfg)]
+    return [
+        f
+        for f in ctx.fixed_lines
+        if not any(shared_fraction(f, ctx.speed_labels, j) > _SHADOW for j in moving)
+    ]
 
 
 def _kmh(v: float) -> str:
@@ -147,7 +189,7 @@ class WavelengthDetector:
         """Candidates of this detector's kinds."""
         out: dict[str, Candidate] = {}
         now_s = ctx.now_ns / 1e9
-        for line in live_speed_lines(ctx, self.cfg):
+        for line in ctx.live_speed:
             sup = support(line, ctx.min_windows, self.cfg, now_s)
             if sup <= 0 or line.windows < ctx.min_windows:
                 continue
@@ -219,7 +261,7 @@ class FixedBandDetector:
         lo, hi = self.cfg.fixed_band
         now_s = ctx.now_ns / 1e9
         out = []
-        for line in live_fixed_lines(ctx, self.cfg):
+        for line in ctx.live_fixed:
             f = float(np.median(column(ctx.records[line.members], 'freq')))
             if not lo <= f <= hi or line.axle_windows < ctx.min_windows:
                 continue

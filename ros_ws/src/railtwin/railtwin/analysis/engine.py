@@ -139,7 +139,7 @@ class Analyzer:
         self._speed: dict[str, SpeedTrack] = {s: SpeedTrack() for s in SOURCES}
         cap = self.config.detector.history_records
         self._stores: dict[tuple[str, str], EvidenceStore] = {
-            (s, b.name): EvidenceStore(cap) for s in SOURCES for b in self.config.bands
+            (s, b.name): EvidenceStore(b.history_records or cap) for s in SOURCES for b in self.config.bands
         }
         self._pending: dict[tuple[str, str, str], WindowResult] = {}
         self._accum: dict[tuple[str, str], _Accum] = {}
@@ -361,7 +361,9 @@ class Analyzer:
             findings=tuple(findings),
             comparison=comparison,
             location_status=self._location_status(now),
-            detector_status=self.bank.status(self._has_odometry(), self._latest_ns),
+            detector_status=self.bank.status(
+                self._has_odometry(), self._latest_ns, now, self.config.stale_timeout_s
+            ),
             root_causes=self.bank.root_causes(),
         )
 

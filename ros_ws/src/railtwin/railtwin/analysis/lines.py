@@ -157,34 +157,44 @@ def find_lines(
         values = records[rows, _F]
     if rows.size < min_windows:
         return []
-    x = np.log(values)
+    order = np.argsort(values)
+    xs = np.log(values[order])  # sorted: a line is a contiguous range of xs
     lo, hi = _RANGES[kind]
     width = tolerance / _BINS_PER_TOL
     n_bins = math.ceil((hi - lo) / width)
-    idx = np.clip(((x - lo) / width).astype(np.intp), 0, n_bins - 1)
-    remaining = np.ones(rows.size, dtype=bool)
+    idx = np.clip(((xs - lo) / width).astype(np.intp), 0, n_bins - 1)
+    counts = np.bincount(idx, minlength=n_bins).astype(np.float64)
+    remaining = np.ones(xs.size, dtype=bool)
     box = np.ones(2 * _BINS_PER_TOL + 1)
     lines: list[Line] = []
     for _ in range(2 * MAX_LINES):
-        if len(lines) >= MAX_LINES or remaining.sum() < min_windows:
-            break
-        counts = np.bincount(idx[remaining], minlength=n_bins).astype(np.float64)
         smooth = np.convolve(counts, box, mode='same')
         peak = int(np.argmax(smooth))
-        if smooth[peak] < min_windows:
+        if len(lines) >= MAX_LINES or smooth[peak] < min_windows:
             break
         centre_bin = lo + (peak + 0.5) * width
-        near = remaining & (np.abs(x - centre_bin) <= tolerance + width)
-        centre = float(np.median(x[near])) if near.any() else centre_bin
-        members = remaining & (np.abs(x - centre) <= tolerance)
-        remaining &= ~members
-        remaining[near] = False
-        if not members.any():
+        near = _range(xs, centre_bin, tolerance + width)
+        near_x = xs[near][remaining[near]]
+        centre = float(np.median(near_x)) if near_x.size else centre_bin
+        span = _range(xs, centre, tolerance)
+        taken = slice(min(near.start, span.start), max(near.stop, span.stop))
+        members = np.flatnonzero(remaining[span]) + span.start
+        gone = np.flatnonzero(remaining[taken]) + taken.start
+        remaining[taken] = False
+        counts -= np.bincount(idx[gone], minlength=n_bins)
+        if members.size == 0:
             continue
-        line = _summarise(records, rows[members], kind)
+        line = _summarise(records, rows[order[members]], kind)
         if line.windows >= min_windows:
             lines.append(line)
     return lines
+
+
+def _range(xs: npt.NDArray[np.float64], centre: float, half: float) -> slice:
+    """The indices of sorted ``xs`` within centre +- half, as a slice."""
+    return slice(
+        int(np.searchsorted(xs, centre - half, 'left')), int(np.searchsorted(xs, centre + half, 'right'))
+    )
 
 
 def _summarise(records: npt.NDArray[np.float64], members: npt.NDArray[np.intp], kind: LineKind) -> Line:
@@ -205,7 +215,8 @@ def _summarise(records: npt.NDArray[np.float64], members: npt.NDArray[np.intp], 
         var = float(np.dot(resid, resid)) / max(1, n - 1)
         # Records at one speed share their errors (a plateau, a track section): count the
         # distinct speeds (2 % bins), not the windows, as the independent samples.
-        n_eff = max(1, np.unique(np.round(np.log(v) / _SPEED_BIN)).size)
+        bins = np.round(np.log(v) / _SPEED_BIN).astype(np.intp)
+        n_eff = max(1, int(np.count_nonzero(np.bincount(bins - bins.min()))))
         sigma_s = math.sqrt(var / svv) * math.sqrt(n / n_eff)
         lam = 1.0 / slope
         sigma = sigma_s / slope**2
@@ -214,8 +225,8 @@ def _summarise(records: npt.NDArray[np.float64], members: npt.NDArray[np.intp], 
         kind=kind,
         members=members,
         windows=int(windows.size),
-        channels=tuple(sorted({int(c) for c in sub[:, _CH]})),
-        locations=tuple(sorted({int(c) for c in sub[:, _LOC]})),
+        channels=_distinct(sub[:, _CH]),
+        locations=_distinct(sub[:, _LOC]),
         speed_min=float(speeds[has_speed].min()) if has_speed.any() else math.nan,
         speed_max=float(speeds[has_speed].max()) if has_speed.any() else math.nan,
         freq_min=float(sub[:, _F].min()),
@@ -230,11 +241,27 @@ def _summarise(records: npt.NDArray[np.float64], members: npt.NDArray[np.intp], 
     )
 
 
-def shared_fraction(a: Line, b: Line) -> float:
-    """Fraction of the records of ``a`` that are also records of ``b`` (same record array)."""
+def _distinct(values: npt.NDArray[np.float64]) -> tuple[int, ...]:
+    """The distinct small non-negative integers in ``values``, ascending (bincount, no sort)."""
+    return tuple(int(c) for c in np.flatnonzero(np.bincount(values.astype(np.intp))))
+
+
+def labels(lines: list[Line], n: int) -> npt.NDArray[np.intp]:
+    """Per record of an array of ``n``: the index of the line holding it, or -1.
+
+    The lines of one kind are disjoint (each record goes to one line at most).
+    """
+    out = np.full(n, -1, dtype=np.intp)
+    for i, line in enumerate(lines):
+        out[line.members] = i
+    return out
+
+
+def shared_fraction(a: Line, other_labels: npt.NDArray[np.intp], j: int) -> float:
+    """Fraction of the records of ``a`` held by line ``j`` of the other kind (see :func:`labels`)."""
     if a.members.size == 0:
         return 0.0
-    return float(np.isin(a.members, b.members, assume_unique=True).mean())
+    return float(np.mean(other_labels[a.members] == j))
 
 
 def column(records: npt.NDArray[np.float64], name: str) -> npt.NDArray[np.float64]:

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from railtwin.analysis.config import DetectorConfig
-from railtwin.analysis.detectors import Context, ModeLike, is_confirmed, live_speed_lines, support
+from railtwin.analysis.detectors import Context, ModeLike, is_confirmed, support
 from railtwin.analysis.findings import Candidate, Finding
 from railtwin.analysis.lines import Line, column
 
@@ -40,7 +40,7 @@ class ResonanceDetector:
         """One candidate per (line, mode) crossing with amplification."""
         out: list[Candidate] = []
         now_s = ctx.now_ns / 1e9
-        for line in live_speed_lines(ctx, self.cfg):
+        for line in ctx.live_speed:
             if not is_confirmed(line, self.cfg) or support(line, ctx.min_windows, self.cfg, now_s) <= 0:
                 continue
             for mode in self.modes:

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 from railtwin.analysis.candidates import WavelengthCandidate, match_line, plausible, total_sigma
 from railtwin.analysis.config import DetectorConfig
-from railtwin.analysis.detectors import Context, is_confirmed, live_speed_lines, support
+from railtwin.analysis.detectors import Context, is_confirmed, support
 
 
 @dataclass(frozen=True)
@@ -107,7 +107,7 @@ def rank_root_cause(
     now_s = ctx.now_ns / 1e9
     lines = [
         s
-        for s in live_speed_lines(ctx, cfg)
+        for s in ctx.live_speed
         if s.windows >= ctx.min_windows and support(s, ctx.min_windows, cfg, now_s) > 0
     ]
     if not lines:
