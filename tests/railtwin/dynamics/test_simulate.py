@@ -246,3 +246,18 @@ def test_stiffness_variation_becomes_an_equivalent_profile() -> None:
     assert np.max(np.abs(z - exact)) < 0.02 * np.max(np.abs(exact))
     with pytest.raises(RailtwinError, match='variation'):
         PeriodicFeature.from_stiffness_variation('ribs', 1.6, static_load=1.0, stiffness=1.0, variation=1.5)
+
+
+def test_simulator_from_preset_follows_excitation_changes() -> None:
+    preset = load_preset('suspended_monorail')
+    sim = Simulator.from_preset(preset)
+    loud = sim.step(8000, 20 * KMH).series('floor/mid')
+    sim.update(load_preset('suspended_monorail', ['excitation.oor.amplitude=0.001']))
+    sim.step(20000, 20 * KMH)
+    half = sim.step(4000, 20 * KMH).series('floor/mid')
+    # Linear model: half the eccentricity, half the steady-state amplitude.
+    assert np.max(np.abs(half)) == pytest.approx(0.5 * np.max(np.abs(loud[-4000:])), rel=1e-3)
+    # A vehicle parameter alone keeps the excitation object.
+    before = sim._excitation
+    sim.update(load_preset('suspended_monorail', ['excitation.oor.amplitude=0.001', 'secondary.damping=2e4']))
+    assert sim._excitation is before

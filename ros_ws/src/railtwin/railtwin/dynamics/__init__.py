@@ -8,6 +8,12 @@ Typical use::
     sim = Simulator(model, default_excitation(preset), sample_rate=2000.0)
     block = sim.step(2000, 20 / 3.6)          # one second at 20 km/h
     blocks = block.to_accel_blocks(load_layout(), stamp_ns=0)
+
+A ROS node following a measured speed and changing parameters on the fly::
+
+    sim = Simulator.from_preset(preset, seed=0)       # excitation follows the preset
+    block = sim.step(200, speeds)                     # speeds per sample (m/s)
+    sim.update(preset.with_overrides({'secondary.stiffness': 0.3e6}))   # state kept
 """
 
 from __future__ import annotations

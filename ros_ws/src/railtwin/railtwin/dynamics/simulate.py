@@ -34,6 +34,7 @@ from railtwin.dynamics.excitation import Evaluator, Excitation
 from railtwin.dynamics.modal import ComplexArray, ModalForm, modal_form
 from railtwin.dynamics.model import FloatArray, Model
 from railtwin.dynamics.params import Preset
+from railtwin.dynamics.scenarios import default_excitation
 from railtwin.dynamics.speed import SpeedProfile
 from railtwin.dynamics.vehicles import build_model
 from railtwin.errors import RailtwinError
@@ -213,6 +214,18 @@ def _wheel_load_rows(model: Model, form: ModalForm, evaluators: tuple[Evaluator,
     return np.hstack([state_rows, *(input_map @ e.matrix for e in evaluators)])
 
 
+_EXCITATION_KEYS = ('excitation.', 'feature.', 'irregularity.', 'beam.deflection', 'beam.finger_plate.')
+
+
+def _excitation_changed(old: Preset, new: Preset) -> bool:
+    keys = [k for k in {*old.params, *new.params} if k.startswith(_EXCITATION_KEYS)]
+    return any(
+        (old.params[k].value if k in old.params else None)
+        != (new.params[k].value if k in new.params else None)
+        for k in keys
+    )
+
+
 class Simulator:
     """Time-domain simulator streaming blocks at the sensor locations.
 
@@ -247,6 +260,7 @@ class Simulator:
         self._excitation = excitation
         evaluators = tuple(c.evaluator(model, self.sample_rate) for c in excitation.components)
         self._wheel_loads = wheel_loads
+        self._follow_seed: tuple[int | None, ...] = ()
         self._bound = _Bound.of(model, evaluators, self._h, wheel_loads=wheel_loads)
         self._index = 0
         self._distance = 0.0
@@ -335,10 +349,32 @@ class Simulator:
         self._distance, self._speed = float(s[-1]), float(v[-1])
         return block
 
+    @classmethod
+    def from_preset(
+        cls, preset: Preset, *, sample_rate: float = 2000.0, seed: int | None = 0, wheel_loads: bool = False
+    ) -> Simulator:
+        """A simulator of the preset's model and default excitation that follows the preset.
+
+        ``update(preset)`` then also rebuilds the excitation when an excitation parameter
+        changed (``excitation.*``, ``feature.*``, ``irregularity.*``, ``beam.deflection``,
+        ``beam.finger_plate.*``), with the same seed, which serves the irregularity and the noise.
+        """
+        sim = cls(
+            build_model(preset),
+            default_excitation(preset, seed=seed),
+            sample_rate=sample_rate,
+            seed=seed,
+            wheel_loads=wheel_loads,
+        )
+        sim._follow_seed = (seed,)
+        return sim
+
     def update(self, preset_or_model: Preset | Model, excitation: Excitation | None = None) -> None:
         """Apply new parameters (and optionally a new excitation) between blocks, keeping the state."""
         model = preset_or_model if isinstance(preset_or_model, Model) else build_model(preset_or_model)
         old = self._bound
+        if excitation is None and self._follow_seed and _excitation_changed(old.model.preset, model.preset):
+            excitation = default_excitation(model.preset, seed=self._follow_seed[0])
         if excitation is None:
             evaluators = tuple(e.rebind(model, self._distance) for e in old.evaluators)
         else:
