@@ -167,3 +167,14 @@ def test_random_irregularity_rms_agrees_between_time_and_frequency_domain() -> N
     expected = sweep(model, excitation, [v], 'bogie1/axle1').rms[0]
     measured = float(np.sqrt(np.mean(block.series('bogie1/axle1') ** 2)))
     assert measured == pytest.approx(expected, rel=0.02)
+
+
+def test_rigid_track_has_no_p2_resonance() -> None:
+    # Seed 001 (section 'Model validation', Fig. 7): no P2 on the rigid track.
+    model = build_model(load_preset('high_speed_slab_track', ['track.flexible=0']))
+    modes = modal_analysis(model)
+    assert not [m for m in modes if m.kind in {'p2', 'track'}]
+    wheelset = [m for m in modes if m.kind == 'wheelset_bounce']
+    assert len(wheelset) == 4
+    # The unsprung mass on the Hertz springs alone is far above the P2 band.
+    assert all(m.frequency_hz > 100 for m in wheelset)

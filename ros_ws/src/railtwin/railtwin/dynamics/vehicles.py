@@ -229,10 +229,18 @@ def build_slab_track(preset: Preset) -> Model:
     unsprung = preset.value('wheelset.mass') + 2.0 * preset.value('axle_box.mass')
     springs = _secondary(preset)
     wheelsets = [(j, k, 2 * (j - 1) + k) for j in BOGIES for k in AXLES]
-    absorber = absorber_design(preset, unsprung / 2.0 + rail.mass)
+    # Rigid track (seed 001 Fig. 7): the wheels run on the ground through the Hertz spring.
+    flexible = preset.flag('track.flexible')
+    absorber = absorber_design(preset, unsprung / 2.0 + (rail.mass if flexible else 0.0))
     for j, k, w in wheelsets:
         dofs.append(Dof(f'wheelset{w}.z', f'wheelset{w}', 'z', 'wheelset_bounce', unsprung))
-        dofs.append(Dof(f'track{w}.z', f'track{w}', 'z', 'track', 2.0 * rail.mass))
+        if flexible:
+            dofs.append(Dof(f'track{w}.z', f'track{w}', 'z', 'track', 2.0 * rail.mass))
+            springs.append(
+                Spring(
+                    f'fasteners{w}', {f'track{w}.z': 1.0}, GROUND, 2.0 * rail.stiffness, 2.0 * rail.damping
+                )
+            )
         frame = body_point(f'bogie{j}', _axle_dx(preset, k))
         ws = {f'wheelset{w}.z': 1.0}
         for side in SIDES:
@@ -245,9 +253,6 @@ def build_slab_track(preset: Preset) -> Model:
                     preset.value('primary.damping'),
                 )
             )
-        springs.append(
-            Spring(f'fasteners{w}', {f'track{w}.z': 1.0}, GROUND, 2.0 * rail.stiffness, 2.0 * rail.damping)
-        )
         if absorber is not None:
             # The two absorbers of a wheelset's axle boxes move alike: one body of twice the size.
             dofs.append(Dof(f'absorber{w}.z', f'absorber{w}', 'z', 'absorber', 2.0 * absorber.mass))
@@ -267,7 +272,7 @@ def build_slab_track(preset: Preset) -> Model:
         Contact(
             f'wheelset{w}.wheel{side}',
             {f'wheelset{w}.z': 1.0},
-            {f'track{w}.z': 1.0},
+            {f'track{w}.z': 1.0} if flexible else GROUND,
             k_h,
             0.0,
             _bogie_x(preset, j) + _axle_dx(preset, k),
@@ -286,6 +291,8 @@ def build_slab_track(preset: Preset) -> Model:
         (
             f'track under one wheel: K = {rail.stiffness:.4g} N/m, m_eff = {rail.mass:.4g} kg, '
             f'beta = {rail.beta:.4g} 1/m; Hertz k_H = {k_h:.4g} N/m at P0 = {load:.4g} N'
+            if flexible
+            else f'rigid track; Hertz k_H = {k_h:.4g} N/m at P0 = {load:.4g} N'
         ),
     )
     rolling = _checked_radius(preset, hertz_g * load ** (2.0 / 3.0))
