@@ -133,6 +133,7 @@ class _Bound:
     YD: FloatArray
     silent: npt.NDArray[np.bool_]
     n_accel: int
+    outputs_key: tuple[tuple[str, Axis], ...]
 
     @classmethod
     def of(
@@ -169,6 +170,7 @@ class _Bound:
             YD=YD,
             silent=silent,
             n_accel=Ys.shape[0],
+            outputs_key=tuple((o.location, o.axis) for o in model.outputs),
         )
 
     def modal_input(self, basis: list[FloatArray]) -> ComplexArray:
@@ -287,7 +289,7 @@ class Simulator:
     @property
     def outputs(self) -> tuple[tuple[str, Axis], ...]:
         """(location, axis) of the output columns."""
-        return tuple((o.location, o.axis) for o in self.model.outputs)
+        return self._bound.outputs_key
 
     def step(self, n_samples: int, speeds: Speeds) -> SimBlock:
         """Simulate the next ``n_samples`` samples.
