@@ -18,8 +18,13 @@ R = 0.263
 CIRC = 2 * math.pi * R
 
 
-def _with_twin(events: Iterator[Event], gain: float, drop: tuple[int, ...] = ()) -> Iterator[Event]:
-    """Each measured event followed by a twin copy (samples x gain; channels ``drop`` left out)."""
+def _with_twin(
+    events: Iterator[Event], gain: float, drop: tuple[int, ...] = (), shift_ns: int = 0
+) -> Iterator[Event]:
+    """Each measured event followed by a twin copy (samples x gain; channels ``drop`` left out).
+
+    ``shift_ns`` moves the twin's stamps: a twin run on its own clock.
+    """
     for ev in events:
         yield ev
         if ev.block is None:
@@ -29,7 +34,7 @@ def _with_twin(events: Iterator[Event], gain: float, drop: tuple[int, ...] = ())
         yield Event(
             'sim',
             AccelBlock(
-                stamp_ns=b.stamp_ns,
+                stamp_ns=b.stamp_ns + shift_ns,
                 location=b.location,
                 sample_rate=b.sample_rate,
                 first_sample_index=b.first_sample_index,
@@ -42,11 +47,11 @@ def _with_twin(events: Iterator[Event], gain: float, drop: tuple[int, ...] = ())
         )
 
 
-def _rows(gain: float, drop: tuple[int, ...] = ()) -> list:
+def _rows(gain: float, drop: tuple[int, ...] = (), shift_ns: int = 0) -> list:
     an = Analyzer(rolling_radius=R)
     line = LineSpec(0.3, wavelength=CIRC, locations={'bogie1/axle1': 1.0, 'floor/mid': 0.5})
     events = run(40.0, ramp(10, 20, 40.0), [line], locations=('bogie1/axle1', 'floor/mid'))
-    drive(an, _with_twin(events, gain, drop))
+    drive(an, _with_twin(events, gain, drop, shift_ns))
     return an.comparison.rows()
 
 
@@ -78,6 +83,16 @@ def test_channels_the_twin_does_not_model_are_not_compared() -> None:
     assert all(r.modelled for r in rows if r.channel != 31)
     # the other channels still pair up although the twin's blocks have fewer columns
     assert all(r.coherence > 0.99 for r in rows if r.channel == 33 and r.windows >= 5)
+
+
+def test_a_twin_on_another_clock_is_compared_but_has_no_coherence() -> None:
+    # 0.3 s off the hop grid: no window pairs up; per-band spectra and RMS still compare.
+    rows = [r for r in _rows(0.8, shift_ns=300_000_000) if r.channel == 33 and r.windows >= 5]
+    assert rows
+    for r in rows:
+        assert math.isnan(r.coherence)
+        assert r.rms_ratio == pytest.approx(0.8, rel=0.05)
+        assert r.amplitude_ratio == pytest.approx(0.8, rel=0.05)
 
 
 def test_coherence_from_segments_equals_scipy_coherence() -> None:

@@ -43,6 +43,12 @@ def test_reference_bag_is_wheel_eccentricity(capsys: pytest.CaptureFixture[str])
     root = data['root_causes']['measured']
     assert root['verdict'] == 'wheel_eccentricity'
     assert data['quality']['/measured/floor/mid']['gaps'] == 0
+    # The bag's floor line passes an assumed 3.5 Hz body resonance (bags/README.md); the
+    # preset's car-body bounce mode is the one it crosses, near 20 km/h.
+    res = active['resonance']
+    assert res['mode_kind'] == 'carbody_bounce'
+    assert 17 < res['speed_min_mps'] * 3.6 <= res['speed_max_mps'] * 3.6 < 23
+    assert set(res['channels']) <= {33, 36, 39}
 
 
 @pytest.mark.skipif(not (REFERENCE / 'metadata.yaml').exists(), reason='reference bag not bundled')

@@ -27,6 +27,7 @@ from railtwin.analysis.detectors import ModeLike
 from railtwin.analysis.findings import Finding
 from railtwin.analysis.lines import FIELDS, EvidenceStore
 from railtwin.analysis.rootcause import RootCause
+from railtwin.analysis.runviews import RunViews
 from railtwin.analysis.speed import SpeedFrequencyMap, SpeedTrack, WindowSpeed
 from railtwin.analysis.status import Status
 from railtwin.analysis.stream import LocationStream, QualityCounters
@@ -74,19 +75,6 @@ class _StreamState:
     last_total: int = 0
     last_trouble_ns: int | None = None
     checked_rate: float = 0.0
-
-
-@dataclass
-class _Accum:
-    """Run-long accumulations of one (source, location) for the report (fixed size)."""
-
-    speed_map: SpeedFrequencyMap
-    channels: tuple[int, ...]
-    rms_sum: npt.NDArray[np.float64]  # (speed bins, c): sum of mean squares
-    rms_count: npt.NDArray[np.int64]
-    spec: dict[str, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.int64]]] = field(
-        default_factory=dict
-    )
 
 
 class Analyzer:
@@ -142,7 +130,7 @@ class Analyzer:
             (s, b.name): EvidenceStore(b.history_records or cap) for s in SOURCES for b in self.config.bands
         }
         self._pending: dict[tuple[str, str, str], WindowResult] = {}
-        self._accum: dict[tuple[str, str], _Accum] = {}
+        self._accum: dict[tuple[str, str], RunViews] = {}
         self._latest_ns: dict[str, int] = {}
         self._sim_seen = False
         self._last_compare_ns: int | None = None
@@ -300,42 +288,10 @@ class Analyzer:
         return np.asarray(rows, dtype=np.float64).reshape(-1, len(FIELDS))
 
     def _accumulate(self, source: str, location: str, res: WindowResult) -> None:
-        cfg = self.config
-        acc = self._accum.get((source, location))
-        if acc is None or acc.channels != res.channels:
-            fmax = max(b.f_high for b in cfg.bands)
-            smap = SpeedFrequencyMap(
-                speed_max=cfg.speed_map_max,
-                speed_step=cfg.speed_map_step,
-                freq_max=fmax,
-                freq_step=cfg.freq_map_step,
-            )
-            c = len(res.channels)
-            acc = _Accum(
-                smap, res.channels, np.zeros((smap.n_speed, c)), np.zeros((smap.n_speed, c), dtype=np.int64)
-            )
-            self._accum[(source, location)] = acc
-        lines = res.peak_lines
-        every = bool(res.valid.all())
-        band_amp = res.amp[lines] if every else res.amp[lines][:, res.valid]
-        level = np.sqrt(np.einsum('ij,ij->i', band_amp, band_amp, dtype=np.float64) / band_amp.shape[1])
-        acc.speed_map.add(res.speed.mean, res.freqs[lines], level.astype(np.float32))
-        cols: slice | npt.NDArray[np.bool_] = slice(None) if every else res.valid
-        if res.band == cfg.bands[0] and math.isfinite(res.speed.mean):
-            i = min(acc.speed_map.n_speed - 1, int(res.speed.mean / cfg.speed_map_step))
-            acc.rms_sum[i, cols] += res.rms[cols] ** 2
-            acc.rms_count[i, cols] += 1
-        spec = acc.spec.get(res.band.name)
-        if spec is None:
-            nf = res.freqs.size
-            spec = (
-                res.freqs.copy(),
-                np.zeros((nf, len(res.channels))),
-                np.zeros(len(res.channels), dtype=np.int64),
-            )
-            acc.spec[res.band.name] = spec
-        spec[1][:, cols] += res.amp[:, cols]
-        spec[2][cols] += 1
+        views = self._accum.get((source, location))
+        if views is None or views.channels != res.channels:
+            views = self._accum[(source, location)] = RunViews(self.config, res.channels)
+        views.add(res)
 
     # -- output --------------------------------------------------------------------------
 
@@ -429,30 +385,28 @@ class Analyzer:
 
     def speed_map(self, source: str, location: str) -> SpeedFrequencyMap | None:
         """The speed-frequency map of one stream, or None."""
-        acc = self._accum.get((source, location))
-        return acc.speed_map if acc else None
+        views = self._accum.get((source, location))
+        return views.speed_map if views else None
 
     def rms_by_speed(
         self, source: str, location: str
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], tuple[int, ...]] | None:
         """(speed bin centres (m/s), RMS (m/s^2) per bin and channel (NaN: no data), channels)."""
-        acc = self._accum.get((source, location))
-        if acc is None:
+        views = self._accum.get((source, location))
+        if views is None:
             return None
-        with np.errstate(invalid='ignore', divide='ignore'):
-            rms = np.where(acc.rms_count > 0, np.sqrt(acc.rms_sum / np.maximum(acc.rms_count, 1)), np.nan)
-        centres = (np.arange(rms.shape[0], dtype=np.float64) + 0.5) * self.config.speed_map_step
-        return centres, np.asarray(rms, dtype=np.float64), acc.channels
+        centres, rms = views.rms_by_speed()
+        return centres, rms, views.channels
 
     def mean_spectrum(
         self, source: str, location: str, band: str
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], tuple[int, ...]] | None:
         """(frequencies (Hz), mean amplitude spectrum (m/s^2) per channel, channels) over the run."""
-        acc = self._accum.get((source, location))
-        if acc is None or band not in acc.spec:
+        views = self._accum.get((source, location))
+        got = views.mean_spectrum(band) if views else None
+        if views is None or got is None:
             return None
-        freqs, total, count = acc.spec[band]
-        return freqs, np.asarray(total / np.maximum(count, 1), dtype=np.float64), acc.channels
+        return got[0], got[1], views.channels
 
     def streams(self) -> list[tuple[str, str]]:
         """(source, location) of every stream seen."""
