@@ -19,7 +19,7 @@ from pathlib import Path
 from railtwin.errors import RailtwinError
 
 #: Loopback-only discovery (ROS 2 Jazzy) for every child.
-ISOLATION_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'ROS_LOCALHOST_ONLY': '0'}
+ISOLATION_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
 
 
 def find_executable(package: str, executable: str, env: Mapping[str, str] | None = None) -> Path:
@@ -89,6 +89,7 @@ def ros_env(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, 
         raise RailtwinError(msg)
     env = dict(base if base is not None else os.environ)
     env.update(ISOLATION_ENV)
+    env.pop('ROS_LOCALHOST_ONLY', None)  # deprecated in Jazzy; the discovery range replaces it
     env['ROS_DOMAIN_ID'] = str(domain_id)
     env.setdefault('PYTHONUNBUFFERED', '1')
     return env

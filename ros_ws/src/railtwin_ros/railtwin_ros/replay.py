@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import sys
 import threading
+import time
 from typing import Any
 
 from railtwin.bag.player import Player, PlayerOptions
@@ -43,6 +44,13 @@ SPECS = (
     ParamSpec(
         'delay', 1.0, 'wall time to wait before playing, for discovery (s)', minimum=0.0, read_only=True
     ),
+    ParamSpec(
+        'wait_for_subscribers',
+        [''],
+        'after the delay, also wait until each of these topics has a subscriber',
+        read_only=True,
+    ),
+    ParamSpec('wait_timeout', 30.0, 'longest wait for those subscribers (s); then play anyway', minimum=0.0),
     ParamSpec('qos', 'reliable', 'QoS of the played topics', choices=STREAM_QOS, read_only=True),
 )
 
@@ -91,13 +99,24 @@ class ReplayNode(Node):
         self.add_on_set_parameters_callback(self._on_set)
         self.published = 0
         self._thread = threading.Thread(target=self._play, daemon=True)
-        self._start_timer = self.create_timer(float(p['delay']), self._start)
+        self._wait_for = [t for t in p['wait_for_subscribers'] if t]
+        self._wait_until = time.monotonic() + float(p['delay']) + float(p['wait_timeout'])
+        self._not_before = time.monotonic() + float(p['delay'])
+        self._start_timer = self.create_timer(0.05, self._start)
         self.get_logger().info(
             f'playing {p["bag"]}: {len(self._pubs)} topics at {options.rate}x'
             + (' (paused)' if options.start_paused else '')
         )
 
     def _start(self) -> None:
+        now = time.monotonic()
+        if now < self._not_before:
+            return
+        waiting = [t for t in self._wait_for if self.count_subscribers(t) == 0]
+        if waiting and now < self._wait_until:
+            return
+        if waiting:
+            self.get_logger().warning(f'no subscriber on {", ".join(waiting)}; playing anyway')
         self._start_timer.cancel()
         self._thread.start()
 

@@ -1,0 +1,12 @@
+# sim_node following a replayed run: same speed history, same clock.
+# Use with the replay publishing /clock:  sim_node --ros-args --params-file sim_node.yaml
+sim_node:
+  ros__parameters:
+    use_sim_time: true
+    preset: suspended_monorail
+    speed_source: odometry
+    odom_topic: /measured/odom
+    block_size: 100
+    qos: reliable
+    # What-ifs: any preset parameter as model.<key>, changeable while running, e.g.
+    # model.secondary.stiffness: 300000.0

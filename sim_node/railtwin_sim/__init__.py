@@ -1,0 +1,1 @@
+"""sim_node: the railtwin twin as a ROS 2 node (a thin adapter of ``railtwin.twin``)."""

@@ -1,0 +1,241 @@
+"""``sim_node``: the twin running beside the recorded run, on the same clock and speed.
+
+Publishes ``/sim/<location>/accel`` for the 13 layout locations (channels the model does not
+predict are listed as unavailable, never filled) and ``/sim/odom``, from the streaming
+simulator of :mod:`railtwin.twin`. The speed follows an odometry topic (``/measured/odom`` of a
+replay) or a profile given as parameters. Time is the node's ROS clock: wall time, or with
+``use_sim_time`` the ``/clock`` of a replay, so the twin's blocks carry stamps on the recorded
+timeline, sample-aligned, at any replay rate; when the clock stops the twin waits; when it
+jumps back the twin starts a new stream at index 0.
+
+Every preset parameter is a ROS parameter ``model.<key>`` (unit and source in its descriptor);
+a change is validated in the on-set callback (refused with the reason) and takes effect at the
+next block without a gap in the sample index. ``/diagnostics`` reports the node's state.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from railtwin.blocks import NS_PER_S
+from railtwin.errors import RailtwinError
+from railtwin.follow import BlockClock, BlockSlot, OdometrySpeed
+from railtwin.layout import load_layout
+from railtwin.topics import DIAGNOSTICS_TOPIC, accel_topic, odom_topic
+from railtwin.twin import Twin, speed_profile
+from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
+from railtwin_ros.convert import block_to_msg, odom_from_msg, odom_to_msg
+from railtwin_ros.diagnostics import Status, to_array
+from railtwin_ros.lifecycle import finish, run_node
+from railtwin_ros.params import ParamSpec, declare
+from railtwin_ros.qos import DIAGNOSTICS_QOS, STREAM_QOS, stream_qos
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+MODEL_PREFIX = 'model.'
+
+_RO = {'read_only': True}
+
+SPECS = (
+    ParamSpec('preset', 'suspended_monorail', 'vehicle preset (name or TOML path)', **_RO),
+    ParamSpec('set', [''], 'start-up what-ifs as key=value (preset keys)', **_RO),
+    ParamSpec('sample_rate', 2000.0, 'output sampling rate (Hz)', minimum=1.0, maximum=20000.0, **_RO),
+    ParamSpec('block_size', 100, 'samples per published block', minimum=1, maximum=20000, **_RO),
+    ParamSpec(
+        'speed_source', 'odometry', 'speed from odometry or a profile', choices=('odometry', 'profile'), **_RO
+    ),
+    ParamSpec('odom_topic', '/measured/odom', 'odometry followed when speed_source is odometry', **_RO),
+    ParamSpec('profile', 'constant', 'speed profile kind', choices=('constant', 'ramp', 'steps'), **_RO),
+    ParamSpec('speed_kmh', 20.0, 'constant speed, or ramp start (km/h)', minimum=0.0, **_RO),
+    ParamSpec('end_speed_kmh', 30.0, 'ramp end speed (km/h)', minimum=0.0, **_RO),
+    ParamSpec('ramp_duration', 0.0, 'ramp length, or ramps between steps (s)', minimum=0.0, **_RO),
+    ParamSpec('steps_kmh', [10.0, 15.0, 20.0, 25.0, 30.0], 'speeds of the steps profile (km/h)', **_RO),
+    ParamSpec('step_duration', 20.0, 'length of each step (s)', minimum=0.0, **_RO),
+    ParamSpec('duration', 0.0, 'with a profile: stop after this much signal (s); 0 runs on', minimum=0.0),
+    ParamSpec(
+        'start_delay', 1.0, 'with a profile: wall time before the stream, for discovery (s)', minimum=0.0
+    ),
+    ParamSpec('seed', 0, 'seed of the random parts (irregularity phases, sensor noise)', minimum=0, **_RO),
+    ParamSpec('qos', 'reliable', 'QoS of the published streams', choices=STREAM_QOS, **_RO),
+    ParamSpec('tick_period', 0.005, 'wall time between checks for due blocks (s)', minimum=0.001, **_RO),
+    ParamSpec('diagnostics_period', 1.0, 'wall time between /diagnostics messages (s)', minimum=0.1, **_RO),
+)
+
+
+class SimNode(Node):
+    """The twin on ROS 2."""
+
+    def __init__(self) -> None:
+        super().__init__('sim_node')
+        p = declare(self, SPECS)
+        layout = load_layout()
+        self._twin = Twin(
+            p['preset'],
+            [s for s in p['set'] if s],
+            layout=layout,
+            sample_rate=p['sample_rate'],
+            seed=p['seed'],
+        )
+        self._declare_model_parameters()
+        self.add_on_set_parameters_callback(self._on_set)
+        self._clock_blocks = BlockClock(float(p['sample_rate']), int(p['block_size']))
+        self._follow = p['speed_source'] == 'odometry'
+        self._odometry = OdometrySpeed()
+        self._profile = (
+            None
+            if self._follow
+            else speed_profile(
+                p['profile'],
+                speed_kmh=p['speed_kmh'],
+                end_kmh=p['end_speed_kmh'],
+                ramp_s=p['ramp_duration'],
+                steps_kmh=p['steps_kmh'],
+                step_s=p['step_duration'],
+            )
+        )
+        self._end_index = round(p['duration'] * p['sample_rate']) or None
+        self._not_before = time.monotonic() + float(p['start_delay'])
+        qos = stream_qos(p['qos'])
+        self._pubs = {
+            loc: self.create_publisher(AccelBlockMsg, accel_topic('sim', loc), qos)
+            for loc in layout.locations
+        }
+        self._odom_pub = self.create_publisher(Odometry, odom_topic('sim'), qos)
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        if self._follow:
+            self.create_subscription(Odometry, p['odom_topic'], self._on_odom, qos)
+        self._odom_topic = p['odom_topic']
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(float(p['tick_period']), self._tick, clock=steady)
+        self.create_timer(float(p['diagnostics_period']), self._publish_diagnostics, clock=steady)
+        self._stats = {'blocks': 0, 'compute_s': 0.0}
+        self._window = (time.monotonic(), time.process_time(), 0)
+        self._state = 'waiting for odometry' if self._follow else 'waiting for the clock'
+        source = f'following {p["odom_topic"]}' if self._follow else f'{p["profile"]} profile'
+        self.get_logger().info(
+            f'twin {self._twin.preset.name}, {source}, blocks of {p["block_size"]} samples'
+        )
+
+    # -- parameters ---------------------------------------------------------------
+
+    def _declare_model_parameters(self) -> None:
+        for param in self._twin.parameters:
+            desc = ParameterDescriptor(description=f'{param.unit}; source: {param.source}')
+            if param.choices:
+                desc.additional_constraints = f'one of: {", ".join(param.choices)}'
+            elif param.check != 'any':
+                desc.additional_constraints = str(param.check)
+            value = param.value if isinstance(param.value, str) else float(param.value)
+            self.declare_parameter(MODEL_PREFIX + param.key, value, desc)
+
+    def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        changes: dict[str, Any] = {}
+        for param in params:
+            if param.name.startswith(MODEL_PREFIX):
+                changes[param.name.removeprefix(MODEL_PREFIX)] = param.value
+            elif param.name == 'duration':
+                self._end_index = round(param.value * self._clock_blocks.sample_rate) or None
+        if not changes:
+            return SetParametersResult(successful=True)
+        try:
+            self._twin.apply(changes)
+        except RailtwinError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        self.get_logger().info(f'what-if at the next block: {changes}')
+        return SetParametersResult(successful=True)
+
+    # -- streaming ----------------------------------------------------------------
+
+    def _on_odom(self, msg: Odometry) -> None:
+        if not self._odometry.add(odom_from_msg(msg)):
+            self.get_logger().info(f'{self._odom_topic} went back in time: restarting the twin')
+            self._restart()
+
+    def _restart(self) -> None:
+        self._twin.restart()
+        self._clock_blocks.start(0)
+        self._clock_blocks.origin_ns = None
+        self._clock_blocks.restarts += 1
+
+    def _origin(self, now_ns: int) -> int | None:
+        if self._follow:
+            return self._odometry.first_stamp_ns
+        return now_ns if time.monotonic() >= self._not_before else None
+
+    def _tick(self) -> None:
+        now = self.get_clock().now().nanoseconds
+        if now <= 0:
+            return  # use_sim_time and no /clock yet
+        if self._clock_blocks.went_back(now):
+            self.get_logger().info('clock went back: restarting the twin')
+            self._twin.restart()
+            self._odometry.clear()
+        if self._clock_blocks.origin_ns is None:
+            origin = self._origin(now)
+            if origin is None:
+                return
+            self._clock_blocks.start(origin)
+            self._state = 'running'
+        started = time.perf_counter()
+        for slot in self._clock_blocks.due(now):
+            if self._end_index is not None and slot.first_index >= self._end_index:
+                self.get_logger().info(f'profile finished after {slot.first_index} samples')
+                finish(self)
+                return
+            self._publish(slot)
+        self._stats['compute_s'] += time.perf_counter() - started
+
+    def _publish(self, slot: BlockSlot) -> None:
+        if self._follow:
+            origin = self._clock_blocks.origin_ns or 0
+            times_ns = origin + np.round(slot.times_s * NS_PER_S).astype(np.int64)
+            speeds = self._odometry.speeds(times_ns)
+        else:
+            assert self._profile is not None
+            speeds = np.asarray(self._profile.speed_at(slot.times_s), dtype=np.float64)
+        out = self._twin.step(slot, speeds)
+        for loc, block in out.blocks.items():
+            self._pubs[loc].publish(block_to_msg(block))
+        self._odom_pub.publish(odom_to_msg(out.odom))
+        self._stats['blocks'] += 1
+
+    # -- monitoring ---------------------------------------------------------------
+
+    def _publish_diagnostics(self) -> None:
+        wall0, cpu0, index0 = self._window
+        wall, cpu, index = time.monotonic(), time.process_time(), self._clock_blocks.next_index
+        self._window = (wall, cpu, index)
+        signal_s = (index - index0) / self._clock_blocks.sample_rate if index >= index0 else 0.0
+        rtf = signal_s / (wall - wall0) if wall > wall0 else 0.0
+        level = 'OK' if self._state == 'running' else 'WARN'
+        status = Status(
+            level=level,
+            name='sim_node: twin',
+            message=self._state,
+            hardware_id=self._twin.preset.name,
+            values={
+                'preset': self._twin.preset.name,
+                'real_time_factor': rtf,
+                'cpu_share_of_one_core': (cpu - cpu0) / (wall - wall0) if wall > wall0 else 0.0,
+                'samples_published': index,
+                'blocks_published': self._stats['blocks'],
+                'restarts': self._clock_blocks.restarts,
+                'what_ifs_applied': self._twin.changes,
+                'overrides': ', '.join(f'{p.key}={p.value}' for p in self._twin.parameters if p.overridden)
+                or 'none',
+            },
+        )
+        self._diag_pub.publish(to_array([status], self.get_clock().now()))
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run railtwin_sim sim_node``."""
+    sys.exit(run_node(SimNode, args))
