@@ -261,3 +261,22 @@ def test_simulator_from_preset_follows_excitation_changes() -> None:
     before = sim._excitation
     sim.update(load_preset('suspended_monorail', ['excitation.oor.amplitude=0.001', 'secondary.damping=2e4']))
     assert sim._excitation is before
+
+
+@pytest.mark.parametrize(('name', 'kmh'), [('high_speed_slab_track', 300.0), ('straddle_monorail', 43.0)])
+def test_block_size_independence_with_irregularity_and_beam_spans(name: str, kmh: float) -> None:
+    preset = load_preset(name)
+    model = build_model(preset)
+    n = 30000  # the straddle car crosses several 22 m spans: beam slots reset inside blocks
+    whole = Simulator(model, default_excitation(preset)).step(n, kmh * KMH).accel
+    sim = Simulator(model, default_excitation(preset))
+    sizes = np.random.default_rng(1).integers(1, 3000, size=60)
+    parts, done = [], 0
+    for size in sizes:
+        take = min(int(size), n - done)
+        if take:
+            parts.append(sim.step(take, kmh * KMH).accel)
+        done += take
+    if n > done:
+        parts.append(sim.step(n - done, kmh * KMH).accel)
+    np.testing.assert_allclose(np.concatenate(parts), whole, rtol=0, atol=1e-12 * np.max(np.abs(whole)))
