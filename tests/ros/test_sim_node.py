@@ -16,9 +16,11 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from railtwin.bag import BagReader
 from railtwin.blocks import NS_PER_S
+from railtwin_msgs.msg import AccelBlock
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from rclpy.node import Node
+from std_srvs.srv import Trigger
 
 from tests.conftest import ROOT, RosRun, last_json
 
@@ -174,3 +176,60 @@ def test_unknown_preset_is_one_line_and_exit_2(ros: RosRun) -> None:
     assert proc.returncode == 2
     assert 'Traceback' not in text
     assert 'no_such_vehicle' in text
+
+
+@pytest.mark.ros
+def test_replay_loop_restarts_the_twin_cleanly(ros: RosRun) -> None:
+    topic = '/sim/floor/mid/accel'
+    monitor = ros.start('railtwin_ros', 'topic_monitor', topics=[topic], timeout=4.0, quiet=True)
+    ros.start('railtwin_sim', 'sim_node', use_sim_time=True)
+    replay = ros.start(
+        'railtwin_ros',
+        'replay',
+        bag=str(BAG),
+        rate=4.0,
+        start_offset=146.0,
+        loop=True,
+        delay=1.0,
+        wait_for_subscribers=['/measured/odom'],
+    )
+    time.sleep(8.0)  # about eight passes of the last 3 s of the bag at 4x
+    replay.send_signal(signal.SIGINT)
+    ros.finish(replay)
+    counts = last_json(ros.finish(monitor))['topics'][topic]  # type: ignore[index]
+    assert counts['restarts'] >= 3
+    assert counts['lost_samples'] == 0
+    assert counts['repeats'] == 0
+
+
+@pytest.mark.ros
+def test_a_paused_replay_pauses_the_twin(ros: RosRun, client: Node) -> None:
+    received: list[int] = []
+    client.create_subscription(
+        AccelBlock,
+        '/sim/floor/mid/accel',
+        lambda m: received.append(int(m.first_sample_index)),
+        50,
+    )
+    ros.start('railtwin_sim', 'sim_node', use_sim_time=True)
+    ros.start('railtwin_ros', 'replay', bag=str(BAG), start_offset=10.0, start_paused=True, delay=1.0)
+
+    def spin(seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(client, timeout_sec=0.05)
+
+    spin(4.0)
+    assert received == []  # paused from the start: the clock stands still, the twin waits
+    cli = client.create_client(Trigger, '/replay/resume')
+    assert cli.wait_for_service(timeout_sec=10.0)
+    rclpy.spin_until_future_complete(client, cli.call_async(Trigger.Request()), timeout_sec=10.0)
+    spin(3.0)
+    assert len(received) >= 20  # about 3 s of signal at 1x: 60 blocks of 0.05 s
+    pause = client.create_client(Trigger, '/replay/pause')
+    rclpy.spin_until_future_complete(client, pause.call_async(Trigger.Request()), timeout_sec=10.0)
+    spin(1.0)
+    at_pause = len(received)
+    spin(2.0)
+    assert len(received) == at_pause
+    assert received == list(range(0, 100 * len(received), 100))
