@@ -11,6 +11,9 @@ export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export CMAKE_PREFIX_PATH="$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# One BLAS thread per process: the nodes run side by side on few cores, and the models are
+# small matrices where threading only adds contention (measured: 3-7x slower with threads).
+export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-1}"
 if [ -f "$_railtwin_root/ros_ws/install/setup.bash" ]; then
   # colcon's setup scripts read unset variables; allow that while sourcing them.
   case $- in *u*) _railtwin_u=1; set +u ;; *) _railtwin_u= ;; esac
