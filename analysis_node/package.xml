@@ -1,0 +1,20 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>railtwin_analysis</name>
+  <version>0.1.0</version>
+  <description>analysis_node: online spectra, eccentricity and resonance signature detection, and the measured-vs-twin comparison of railtwin, on ROS 2 monitoring topics.</description>
+  <maintainer email="railtwin@example.invalid">railtwin developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>railtwin</exec_depend>
+  <exec_depend>railtwin_ros</exec_depend>
+  <exec_depend>railtwin_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,1 @@
+"""analysis_node: the railtwin analysis on ROS 2 (a thin adapter of ``railtwin.analysis``)."""

@@ -1,0 +1,209 @@
+"""``analysis_node``: spectra, signature detection and measured-vs-twin comparison, online.
+
+Subscribes to the ``/measured/...`` and ``/sim/...`` block topics of the layout (either or
+both) and their odometry, feeds them to the core :class:`railtwin.analysis.engine.Analyzer`,
+and publishes what it returns: ``/analysis/spectrum`` (decimated for viewers unless
+``full_spectra``), ``/analysis/detections`` (latched: late joiners see the active findings),
+``/analysis/comparison``, and ``/diagnostics`` with one status per sensor location and per
+detector (OK/WARN/ERROR/STALE; STALE when a stream stops) plus the ranked root cause.
+
+With a replay, run it with ``use_sim_time`` so that staleness is judged on the replay's clock
+(a paused replay is not a dead stream).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from railtwin.analysis.config import HIGH_BAND, LOW_BAND, AnalysisConfig, BandConfig
+from railtwin.analysis.engine import AnalysisOutput, Analyzer
+from railtwin.dynamics import Mode, build_model, load_preset, modal_analysis, rolling_radius
+from railtwin.errors import RailtwinError
+from railtwin.layout import load_layout
+from railtwin.topics import (
+    COMPARISON_TOPIC,
+    DETECTION_TOPIC,
+    DIAGNOSTICS_TOPIC,
+    SOURCES,
+    SPECTRUM_TOPIC,
+    accel_topic,
+    odom_topic,
+)
+from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
+from railtwin_msgs.msg import Comparison, Detection, Spectrum
+from railtwin_ros.convert import block_from_msg, odom_from_msg, time_msg
+from railtwin_ros.diagnostics import Status, to_array
+from railtwin_ros.lifecycle import run_node
+from railtwin_ros.params import ParamSpec, declare
+from railtwin_ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, STREAM_QOS, stream_qos
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
+from rclpy.node import Node
+
+from railtwin_analysis.convert import detection_msg, row_msg, spectrum_msg
+
+_RO = {'read_only': True}
+
+
+def _band_specs(band: BandConfig) -> tuple[ParamSpec, ...]:
+    n = band.name
+    return (
+        ParamSpec(f'{n}.window', band.window_s, f'{n} band: analysed window length (s)', minimum=0.05, **_RO),
+        ParamSpec(f'{n}.segment', band.segment_s, f'{n} band: Welch segment length (s)', minimum=0.05, **_RO),
+        ParamSpec(
+            f'{n}.overlap',
+            band.overlap,
+            f'{n} band: Welch segment overlap (0..<1)',
+            minimum=0.0,
+            maximum=0.95,
+            **_RO,
+        ),
+        ParamSpec(
+            f'{n}.update',
+            band.update_s,
+            f'{n} band: a spectrum every this much data (s)',
+            minimum=0.05,
+            **_RO,
+        ),
+    )
+
+
+SPECS = (
+    ParamSpec('sources', list(SOURCES), 'stream sources to analyse (measured, sim)', **_RO),
+    ParamSpec(
+        'preset', 'suspended_monorail', "twin preset for modes and rolling radius ('' for none)", **_RO
+    ),
+    ParamSpec('set', [''], 'what-ifs of that preset as key=value', **_RO),
+    ParamSpec('window', 'hann', 'window function of the spectra (scipy.signal.get_window)', **_RO),
+    *_band_specs(LOW_BAND),
+    *_band_specs(HIGH_BAND),
+    ParamSpec(
+        'full_spectra', default=False, description='publish every spectral line, not the decimated view'
+    ),
+    ParamSpec(
+        'stale_timeout', 2.0, 'a stream silent this long is STALE (s of the node clock)', minimum=0.1, **_RO
+    ),
+    ParamSpec(
+        'poll_period', 0.25, 'wall time between analysis updates (s)', minimum=0.01, maximum=10.0, **_RO
+    ),
+    ParamSpec('qos', 'reliable', 'QoS of the subscriptions', choices=STREAM_QOS, **_RO),
+)
+
+
+class AnalysisNode(Node):
+    """Feeds the analysis engine and publishes its results."""
+
+    def __init__(self) -> None:
+        super().__init__('analysis_node')
+        p = declare(self, SPECS)
+        sources = list(p['sources'])
+        if bad := [s for s in sources if s not in SOURCES]:
+            msg = f'parameter sources: unknown source(s) {", ".join(bad)}'
+            raise RailtwinError(msg)
+        layout = load_layout()
+        modes, radius, spacings = self._twin_facts(p['preset'], [s for s in p['set'] if s])
+        bands = tuple(
+            BandConfig(
+                b.name,
+                b.f_low,
+                b.f_high,
+                window_s=p[f'{b.name}.window'],
+                segment_s=p[f'{b.name}.segment'],
+                overlap=p[f'{b.name}.overlap'],
+                update_s=p[f'{b.name}.update'],
+                min_evidence_windows=b.min_evidence_windows,
+                places=b.places,
+                history_records=b.history_records,
+            )
+            for b in (LOW_BAND, HIGH_BAND)
+        )
+        config = AnalysisConfig(bands=bands, window=p['window'], stale_timeout_s=p['stale_timeout'])
+        self._analyzer = Analyzer(config, layout, modes=modes, rolling_radius=radius, track_spacings=spacings)
+        self._full = bool(p['full_spectra'])
+        qos = stream_qos(p['qos'])
+        for source in sources:
+            for loc in layout.locations:
+                topic = accel_topic(source, loc)
+                self.create_subscription(AccelBlockMsg, topic, self._on_block(source, topic), qos)
+            self.create_subscription(Odometry, odom_topic(source), self._on_odom(source), qos)
+        self._spectrum_pub = self.create_publisher(Spectrum, SPECTRUM_TOPIC, 50)
+        self._detection_pub = self.create_publisher(Detection, DETECTION_TOPIC, LATCHED_QOS)
+        self._comparison_pub = self.create_publisher(Comparison, COMPARISON_TOPIC, LATCHED_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
+        self.rejected = 0
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(float(p['poll_period']), self._poll, clock=steady)
+        self.get_logger().info(
+            f'analysing {", ".join(sources)} ({len(layout.locations)} locations each); twin facts: '
+            f'{len(modes)} modes, rolling radius {radius if radius is not None else "unknown"}'
+        )
+
+    @staticmethod
+    def _twin_facts(
+        preset: str, overrides: list[str]
+    ) -> tuple[list[Mode], float | None, dict[str, float] | None]:
+        if not preset:
+            return [], None, None
+        eff = load_preset(preset, overrides)
+        return list(modal_analysis(build_model(eff))), rolling_radius(eff), eff.track_spacings()
+
+    def _on_block(self, source: str, topic: str) -> Callable[[AccelBlockMsg], None]:
+        def callback(msg: AccelBlockMsg) -> None:
+            try:
+                self._analyzer.feed_block(source, block_from_msg(msg, topic=topic))
+            except RailtwinError as err:
+                self.rejected += 1
+                self.get_logger().warning(f'{topic}: block refused: {err}', throttle_duration_sec=5.0)
+
+        return callback
+
+    def _on_odom(self, source: str) -> Callable[[Odometry], None]:
+        return lambda msg: self._analyzer.feed_odom(source, odom_from_msg(msg))
+
+    def _poll(self) -> None:
+        now = self.get_clock().now()
+        out = self._analyzer.poll(now.nanoseconds, full_spectra=self._full)
+        for spectrum in out.spectra:
+            self._spectrum_pub.publish(spectrum_msg(spectrum))
+        for finding in out.findings:
+            self._detection_pub.publish(detection_msg(finding))
+            self.get_logger().info(f'{finding.source} {finding.state}: {finding.summary}')
+        if out.comparison:
+            table = Comparison()
+            table.header.stamp = time_msg(out.stamp_ns)
+            table.rows = [row_msg(r) for r in out.comparison if r.modelled]
+            self._comparison_pub.publish(table)
+        self._diag_pub.publish(to_array(self._statuses(out), now))
+
+    def _statuses(self, out: AnalysisOutput) -> list[Status]:
+        statuses = [
+            Status(s.level, f'analysis_node: stream {name}', s.message, hardware_id=name)
+            for name, s in sorted(out.location_status.items())
+        ]
+        statuses += [
+            Status(s.level, f'analysis_node: detector {name}', s.message)
+            for name, s in sorted(out.detector_status.items())
+        ]
+        for source, cause in sorted(out.root_causes.items()):
+            statuses.append(
+                Status(
+                    'OK',
+                    f'analysis_node: root cause {source}',
+                    cause.summary,
+                    values={
+                        'verdict': cause.verdict,
+                        'wavelength_m': cause.wavelength,
+                        'wavelength_sigma_m': cause.wavelength_sigma,
+                        'candidates': ', '.join(f'{c.label} ({c.confidence:.2f})' for c in cause.ranked),
+                    },
+                )
+            )
+        return statuses
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run railtwin_analysis analysis_node``."""
+    sys.exit(run_node(AnalysisNode, args))
