@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from railtwin.analysis.candidates import match_line, plausible, wavelength_candidates
 from railtwin.analysis.config import DetectorConfig
+from railtwin.analysis.detectors import Context
 from railtwin.analysis.lines import FIELDS, EvidenceStore, find_lines
 
 
@@ -92,3 +93,52 @@ def test_a_larger_systematic_uncertainty_makes_ribs_and_wheel_undecided() -> Non
     (line,) = find_lines(_records(v, v / 1.6525), 'speed', tolerance=0.02, min_windows=3, min_speed=1.0)
     got = {m.candidate.label for m in plausible(match_line(line, cands, cfg), cfg)}
     assert got == {'order 1', 'ribs (1.6 m)'}
+
+
+def test_a_scattered_fragment_beside_a_line_is_not_a_line_of_its_own() -> None:
+    # Synthetic: one peak per (window, channel); the main line lambda = 1.652 m on channels
+    # 3 and 6 in every window, and on channel 9 every other window; in the other windows
+    # channel 9's (low-SNR) estimate is 6 % high: a fragment at lambda = 1.56 m.
+    v = np.full(20, 2.78)
+    main3 = _records(v, v / 1.652, channel=3)
+    main6 = _records(v, v / 1.652, channel=6)
+    ch9 = _records(v, np.where(np.arange(20) % 2 == 0, v / 1.652, v / 1.56), channel=9)
+    recs = np.concatenate([main3, main6, ch9])
+    cfg = DetectorConfig()
+    kw = {'tolerance': 0.02, 'min_windows': 3, 'min_speed': 1.0}
+    ctx = Context.build(
+        source='measured',
+        band='low',
+        now_ns=20 * 10**9,
+        records=recs,
+        speed_lines=find_lines(recs, 'speed', **kw),
+        fixed_lines=find_lines(recs, 'fixed', **kw),
+        min_windows=3,
+        rolling_radius=0.263,
+        cfg=cfg,
+    )
+    assert sorted(round(s.wavelength, 3) for s in ctx.speed_lines) == [1.56, 1.652]
+    assert [round(s.wavelength, 3) for s in ctx.live_speed] == [1.652]
+
+
+def test_two_lines_seen_together_in_one_window_are_both_kept() -> None:
+    # Synthetic: on the same channel and in the same windows, two resolved peaks 4 % apart
+    # (15.0 and 15.6 Hz, below the P2 band).
+    v = np.full(20, 6.0)
+    a = _records(v, v / 0.40, channel=3)
+    b = _records(v, v / 0.384, channel=3)
+    recs = np.concatenate([a, b])
+    cfg = DetectorConfig()
+    kw = {'tolerance': 0.01, 'min_windows': 3, 'min_speed': 1.0}
+    ctx = Context.build(
+        source='measured',
+        band='low',
+        now_ns=20 * 10**9,
+        records=recs,
+        speed_lines=find_lines(recs, 'speed', **kw),
+        fixed_lines=find_lines(recs, 'fixed', **kw),
+        min_windows=3,
+        rolling_radius=None,
+        cfg=cfg,
+    )
+    assert len(ctx.live_speed) == 2

@@ -35,7 +35,8 @@ def test_reference_bag_is_wheel_eccentricity(capsys: pytest.CaptureFixture[str])
     data = _json(capsys, ['analyze', str(REFERENCE), '--twin', 'suspended_monorail', '--json'])
     active = {f['kind']: f for f in data['findings'] if f['state'] == 'active' and f['source'] == 'measured'}
     assert 'wheel_eccentricity' in active
-    assert 'periodic_track' not in active  # the 1.6 m ribs are ruled out by the wavelength
+    # the 1.6 m ribs are ruled out by the wavelength, and never raised even for a moment
+    assert not [f for f in data['findings'] if f['kind'] == 'periodic_track']
     ecc = active['wheel_eccentricity']
     assert abs(ecc['wavelength_m'] / CIRC - 1) < 0.01
     assert ecc['speed_min_mps'] * 3.6 < 11

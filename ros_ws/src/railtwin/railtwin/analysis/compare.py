@@ -144,7 +144,9 @@ class Comparison:
         speed = res.speed.mean
         if not math.isfinite(speed):
             return
-        band_index = int(abs(speed) // self.speed_band)
+        # Bands centred on multiples of the width (5, 10, 15 km/h ...), so that test speeds
+        # at round values sit in the middle of a band, not on an edge.
+        band_index = math.floor(abs(speed) / self.speed_band + 0.5)
         lines = slice(0, res.peak_lines.stop)
         for j, ch in enumerate(res.channels):
             if not res.valid[j]:
@@ -208,7 +210,7 @@ class Comparison:
         return out
 
     def _row(self, ch: int, entry: _Channel, band_index: int) -> ComparisonRow:
-        lo, hi = band_index * self.speed_band, (band_index + 1) * self.speed_band
+        lo, hi = max(0.0, (band_index - 0.5) * self.speed_band), (band_index + 0.5) * self.speed_band
         meas = self._best(entry, 'measured', band_index)
         twin = None if entry.unavailable_in_twin else self._best(entry, 'sim', band_index)
         m_f, m_a, m_rms, m_n, m_name = meas or (math.nan, math.nan, math.nan, 0, '')

@@ -136,9 +136,10 @@ class DetectorConfig:
 
     Attributes:
         peak_snr: A spectral peak counts as evidence when its amplitude exceeds this many
-            times the median amplitude of the band (1). For Gaussian noise the amplitude of a
-            line is Rayleigh distributed; 6 times the median is exceeded with probability
-            exp(-(6 * 1.177)^2 / 2) = 1.6e-11 per line.
+            times the local floor, the running median over 17 lines (1). For Gaussian noise
+            the amplitude of a line is Rayleigh distributed; 6 times the median is exceeded
+            with probability exp(-(6 * 1.177)^2 / 2) = 1.6e-11 per line (more where the
+            17-line median happens to be low, still below 1e-6).
         peaks_per_window: Strongest peaks per channel and window kept as evidence.
         min_speed: Slower windows are not used for speed-related evidence (m/s).
         max_speed_spread: Windows whose speed varies by more than this fraction of its mean
@@ -157,6 +158,7 @@ class DetectorConfig:
         max_wheel_order: Highest wheel polygon order considered (1).
         max_track_harmonic: Highest harmonic k of a track spacing (lambda = spacing / k) (1).
         fixed_band: Band of the speed-independent P2 detector (Hz).
+        fixed_merge: Fixed lines closer than this (relative) are one band (1).
         resonance_near: Relative distance |f / f_mode - 1| counted as at the mode (1).
         resonance_far: Relative distance counted as away from the mode (1).
         resonance_gain: Amplitude gain near the mode over away from it that counts as
@@ -181,6 +183,7 @@ class DetectorConfig:
     max_wheel_order: int = 24
     max_track_harmonic: int = 3
     fixed_band: tuple[float, float] = (20.0, 100.0)
+    fixed_merge: float = 0.15
     resonance_near: float = 0.1
     resonance_far: float = 0.25
     resonance_gain: float = 2.0
@@ -205,6 +208,7 @@ class DetectorConfig:
             'max_wheel_order': self.max_wheel_order >= 1,
             'max_track_harmonic': self.max_track_harmonic >= 1,
             'fixed_band': 0 < self.fixed_band[0] < self.fixed_band[1],
+            'fixed_merge': 0 < self.fixed_merge < 1,
             'resonance_near/far': 0 < self.resonance_near < self.resonance_far < 1,
             'resonance_gain': self.resonance_gain > 1,
             'activate/clear': 0 < self.clear < self.activate <= 1,

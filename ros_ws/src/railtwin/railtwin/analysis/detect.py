@@ -144,7 +144,8 @@ class DetectorBank:
                 continue
             if not math.isfinite(cand.match_value) or not math.isfinite(t.match_value):
                 return t
-            if abs(math.log(cand.match_value / t.match_value)) <= 2 * self.cfg.line_tolerance:
+            tol = self.cfg.fixed_merge if kind == 'fixed_band' else 2 * self.cfg.line_tolerance
+            if abs(math.log(cand.match_value / t.match_value)) <= tol:
                 return t
         tracker = FindingTracker(kind=kind, key=cand.key, match_value=cand.match_value)
         state.trackers.append((band, tracker))

@@ -30,6 +30,10 @@ from railtwin.analysis.lines import Line, column, labels, shared_fraction
 #: line is taken as a by-product of that one (a fixed band seen at speed steps forms short
 #: wavelength lines, a speed line seen at steady speeds forms short fixed lines).
 _SHADOW = 0.5
+#: Lines within this many line tolerances of each other may be fragments of one another.
+_FRAGMENT = 3.0
+#: ... when fewer than this share of the smaller line's (window, channel) pairs coexist.
+_FRAGMENT_SHARE = 0.2
 
 
 class ModeLike(Protocol):
@@ -132,23 +136,50 @@ def in_fixed_band(line: Line, cfg: DetectorConfig, min_windows: int) -> bool:
 
 
 def _live_speed_lines(ctx: Context, cfg: DetectorConfig) -> list[Line]:
-    """Speed lines that are not by-products of a fixed line.
+    """Speed lines that are not by-products of another line.
 
     A speed line is dropped when most of its records belong to a fixed line seen at several
-    speeds, and also, while it is itself seen at one speed only, when they belong to a fixed
-    line in the P2 band at the axle boxes: at one speed the two readings cannot be told
-    apart, and there the speed-independent P2 band is the usual cause.
+    speeds; when it is a fragment of a neighbouring speed line (:func:`_fragment_of`); and,
+    while it is seen at one speed only, when it lies in the P2 band with axle-box evidence
+    (at one speed a speed line and a fixed line cannot be told apart, and there the
+    speed-independent P2 band is the usual cause; the fixed-band detector reports it, saying
+    that speed-independence is not yet shown).
     """
     fixed = [j for j, f in enumerate(ctx.fixed_lines) if is_confirmed(f, cfg)]
-    p2 = [j for j, f in enumerate(ctx.fixed_lines) if in_fixed_band(f, cfg, ctx.min_windows)]
     out = []
     for s in ctx.speed_lines:
         if any(shared_fraction(s, ctx.fixed_labels, j) > _SHADOW for j in fixed):
             continue
-        if not is_confirmed(s, cfg) and any(shared_fraction(s, ctx.fixed_labels, j) > _SHADOW for j in p2):
+        if not is_confirmed(s, cfg) and in_fixed_band(s, cfg, ctx.min_windows):
+            continue
+        if any(_fragment_of(s, other, ctx.records, cfg) for other in ctx.speed_lines if other is not s):
             continue
         out.append(s)
     return out
+
+
+def _fragment_of(line: Line, other: Line, records: npt.NDArray[np.float64], cfg: DetectorConfig) -> bool:
+    """True when ``line`` is a fragment of the larger, nearby line ``other``.
+
+    Low-SNR estimates of one peak scatter by a few per cent and can form a small line of
+    their own next to the main one. Two true lines that close are never resolved as two
+    peaks of one channel in one window; so when the smaller line's (window, channel) pairs
+    almost never also hold a record of the other, its records are other estimates of the
+    same peak.
+    """
+    if other.windows <= line.windows:
+        return False
+    if abs(math.log(line.wavelength / other.wavelength)) > _FRAGMENT * cfg.line_tolerance:
+        return False
+    mine = _window_channel_keys(records[line.members])
+    theirs = _window_channel_keys(records[other.members])
+    return float(np.isin(mine, theirs).mean()) < _FRAGMENT_SHARE
+
+
+def _window_channel_keys(sub: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
+    """One integer per (window end time to 0.1 ms, channel) of the records."""
+    t = np.round(column(sub, 't') * 1e4).astype(np.int64)
+    return t * 1000 + column(sub, 'channel').astype(np.int64)
 
 
 def _live_fixed_lines(ctx: Context, cfg: DetectorConfig) -> list[Line]:
@@ -257,39 +288,60 @@ class FixedBandDetector:
         self.axle_channels = axle_channels
 
     def propose(self, ctx: Context) -> list[Candidate]:
-        """One candidate per fixed line inside the band with axle-box evidence."""
+        """One candidate per band of fixed lines inside the P2 band with axle-box evidence.
+
+        Fixed lines closer than ``fixed_merge`` (relative) form one band: a broad resonance
+        hump driven by random excitation shows its peak at wandering frequencies inside it.
+        """
         lo, hi = self.cfg.fixed_band
         now_s = ctx.now_ns / 1e9
-        out = []
+        found: list[tuple[float, float, Line]] = []
         for line in ctx.live_fixed:
             f = float(np.median(column(ctx.records[line.members], 'freq')))
             if not lo <= f <= hi or line.axle_windows < ctx.min_windows:
                 continue
             sup = support(line, ctx.min_windows, self.cfg, now_s)
-            if sup <= 0:
-                continue
-            chans = tuple(c for c in line.channels if c in self.axle_channels)
-            confirmed = is_confirmed(line, self.cfg)
-            state = (
-                f'stays put from {_kmh(line.speed_min)} to {_kmh(line.speed_max)} km/h'
-                if confirmed
-                else 'speed constant so far: not yet shown speed-independent'
-            )
-            finding = Finding(
-                kind='fixed_band',
-                state='active',
-                source=ctx.source,
-                stamp_ns=ctx.now_ns,
-                frequency=f,
-                wavelength=math.nan,
-                order=math.nan,
-                speed_min=line.speed_min,
-                speed_max=line.speed_max,
-                channels=chans,
-                confidence=sup,
-                evidence_windows=line.axle_windows,
-                label=f'{f:.1f} Hz',
-                summary=f'fixed band at {f:.2f} Hz on {len(chans)} axle-box channel(s) (P2 band): {state}',
-            )
-            out.append(Candidate(key='band', finding=finding, support=sup, match_value=f))
-        return out
+            if sup > 0:
+                found.append((f, sup, line))
+        found.sort(key=lambda item: item[0])
+        groups: list[list[tuple[float, float, Line]]] = []
+        for item in found:
+            if groups and item[0] <= groups[-1][0][0] * (1.0 + self.cfg.fixed_merge):
+                groups[-1].append(item)
+            else:
+                groups.append([item])
+        return [self._candidate(ctx, group) for group in groups]
+
+    def _candidate(self, ctx: Context, group: list[tuple[float, float, Line]]) -> Candidate:
+        f = max(group, key=lambda item: (item[2].axle_windows, item[2].amp_max))[0]
+        sup = max(item[1] for item in group)
+        chans = tuple(sorted({c for _, _, ln in group for c in ln.channels if c in self.axle_channels}))
+        v_lo = min(ln.speed_min for _, _, ln in group)
+        v_hi = max(ln.speed_max for _, _, ln in group)
+        f_lo, f_hi = group[0][0], group[-1][0]
+        confirmed = any(is_confirmed(ln, self.cfg) for _, _, ln in group)
+        state = (
+            f'stays put from {_kmh(v_lo)} to {_kmh(v_hi)} km/h'
+            if confirmed
+            else 'speed constant so far: not yet shown speed-independent'
+        )
+        spread = f' (peaks {f_lo:.1f}-{f_hi:.1f} Hz)' if f_hi > f_lo else ''
+        finding = Finding(
+            kind='fixed_band',
+            state='active',
+            source=ctx.source,
+            stamp_ns=ctx.now_ns,
+            frequency=f,
+            wavelength=math.nan,
+            order=math.nan,
+            speed_min=v_lo,
+            speed_max=v_hi,
+            channels=chans,
+            confidence=sup,
+            evidence_windows=max(ln.axle_windows for _, _, ln in group),
+            label=f'{f:.1f} Hz',
+            summary=(
+                f'fixed band at {f:.2f} Hz{spread} on {len(chans)} axle-box channel(s) (P2 band): {state}'
+            ),
+        )
+        return Candidate(key='band', finding=finding, support=sup, match_value=f)

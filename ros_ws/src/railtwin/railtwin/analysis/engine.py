@@ -282,8 +282,8 @@ class Analyzer:
             ch = res.channels[j]
             axle = 1.0 if ch in self._axle_channels else 0.0
             rows.extend(
-                (t, res.speed.mean, f, a, peaks.floor, loc, ch, axle)
-                for f, a in zip(peaks.frequency, peaks.amplitude, strict=True)
+                (t, res.speed.mean, f, a, fl, loc, ch, axle)
+                for f, a, fl in zip(peaks.frequency, peaks.amplitude, peaks.floor, strict=True)
             )
         return np.asarray(rows, dtype=np.float64).reshape(-1, len(FIELDS))
 

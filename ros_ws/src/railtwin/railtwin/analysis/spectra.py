@@ -31,6 +31,8 @@ F64 = npt.NDArray[np.float64]
 
 #: Floor of the log in the peak interpolation (m/s^2): keeps log() finite on exact zeros.
 _TINY = 1e-30
+#: Half-width of the running median that is a peak's floor (lines).
+LOCAL_HALF = 8
 
 
 @lru_cache(maxsize=32)
@@ -162,14 +164,14 @@ class Peaks:
     Attributes:
         frequency: Interpolated frequencies (Hz), strongest first.
         amplitude: Interpolated amplitudes (m/s^2).
-        snr: Amplitude over the median amplitude of the band (1).
-        floor: Median amplitude of the band (m/s^2).
+        snr: Amplitude over the local floor (1).
+        floor: Local floor at each peak: the running median of the amplitudes (m/s^2).
     """
 
     frequency: F64
     amplitude: F64
     snr: F64
-    floor: float
+    floor: F64
 
 
 def band_lines(freqs: F64, f_low: float, f_high: float) -> slice:
@@ -179,32 +181,9 @@ def band_lines(freqs: F64, f_low: float, f_high: float) -> slice:
     return slice(lo, max(lo + 1, hi))
 
 
-def find_peaks(
-    amp: F32, df: float, lines: slice, *, snr: float, count: int, floor: float | None = None
-) -> Peaks:
-    """The ``count`` strongest local maxima of ``amp`` (1-D) in ``lines`` above ``snr`` x floor.
-
-    ``floor`` is the median amplitude of the lines, computed here unless given.
-    """
-    seg = amp[lines]
-    if floor is None:
-        floor = float(np.median(seg)) if seg.size else 0.0
-    if seg.size < 3 or floor <= 0:  # noqa: PLR2004
-        empty = np.zeros(0)
-        return Peaks(empty, empty, empty, floor)
-    inner = seg[1:-1]
-    is_max = (inner > seg[:-2]) & (inner >= seg[2:]) & (inner > snr * floor)
-    cand = np.flatnonzero(is_max) + 1
-    if cand.size > count:
-        cand = cand[np.argsort(seg[cand])[::-1][:count]]
-    else:
-        cand = cand[np.argsort(seg[cand])[::-1]]
-    start = lines.start or 0
-    freqs = np.empty(cand.size)
-    amps = np.empty(cand.size)
-    for i, j in enumerate(cand):
-        freqs[i], amps[i] = interpolate_peak(amp, start + int(j), df)
-    return Peaks(freqs, amps, amps / floor, floor)
+def find_peaks(amp: F32, df: float, lines: slice, *, snr: float, count: int) -> Peaks:
+    """The ``count`` strongest local maxima of ``amp`` (1-D) in ``lines``; see :func:`find_peaks_all`."""
+    return find_peaks_all(amp[:, None], df, lines, snr=snr, count=count)[0]
 
 
 def dominant(amp: F32, df: float, lines: slice) -> tuple[float, float]:
@@ -250,16 +229,33 @@ def dominant_all(amp: F32, df: float, lines: slice) -> tuple[F64, F64]:
     return interpolate_peaks(amp, rows, np.arange(amp.shape[1]), df)
 
 
+def local_floor(seg: F32, half: int = LOCAL_HALF) -> F32:
+    """Running median of ``seg`` (nl, c) over 2 half + 1 lines (reflected at the edges).
+
+    The floor a peak is compared with: on a sloping spectrum (the skirt of a strong low line,
+    a resonance flank) a band-wide median would let the window's sidelobe ripples pass as
+    peaks; the local median does not.
+    """
+    if seg.shape[0] < 2 * half + 1:
+        return np.broadcast_to(np.median(seg, axis=0), seg.shape).astype(np.float32)
+    padded = np.pad(seg, ((half, half), (0, 0)), mode='reflect')
+    windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1, axis=0)  # (nl, c, w)
+    return np.asarray(np.median(windows, axis=-1), dtype=np.float32)
+
+
 def find_peaks_all(amp: F32, df: float, lines: slice, *, snr: float, count: int) -> list[Peaks]:
-    """Vectorised :func:`find_peaks` over every column of ``amp`` (nf, c)."""
+    """The ``count`` strongest local maxima of every column of ``amp`` (nf, c) in ``lines``.
+
+    A peak counts when it exceeds ``snr`` times the local floor (:func:`local_floor`).
+    """
     seg = amp[lines]
     n_cols = amp.shape[1]
-    floors = np.median(seg, axis=0) if seg.shape[0] else np.zeros(n_cols)
     empty = np.zeros(0)
     if seg.shape[0] < 3:  # noqa: PLR2004
-        return [Peaks(empty, empty, empty, float(f)) for f in floors]
+        return [Peaks(empty, empty, empty, empty) for _ in range(n_cols)]
+    floor = local_floor(seg)
     inner = seg[1:-1]
-    is_max = (inner > seg[:-2]) & (inner >= seg[2:]) & (inner > snr * floors[None, :]) & (floors[None, :] > 0)
+    is_max = (inner > seg[:-2]) & (inner >= seg[2:]) & (inner > snr * floor[1:-1]) & (floor[1:-1] > 0)
     rows, cols = np.nonzero(is_max)
     vals = inner[rows, cols]
     order = np.lexsort((-vals, cols))  # by column, strongest first
@@ -267,11 +263,11 @@ def find_peaks_all(amp: F32, df: float, lines: slice, *, snr: float, count: int)
     starts = np.searchsorted(cols, np.arange(n_cols))
     rank = np.arange(cols.size) - starts[cols]
     keep = rank < count
-    rows, cols = rows[keep] + 1 + (lines.start or 0), cols[keep]
-    freq, level = interpolate_peaks(amp, rows, cols, df)
+    rows, cols = rows[keep] + 1, cols[keep]
+    floors = floor[rows, cols].astype(np.float64)
+    freq, level = interpolate_peaks(amp, rows + (lines.start or 0), cols, df)
     out = []
     for j in range(n_cols):
         sel = cols == j
-        floor = float(floors[j])
-        out.append(Peaks(freq[sel], level[sel], level[sel] / floor if floor > 0 else level[sel], floor))
+        out.append(Peaks(freq[sel], level[sel], level[sel] / floors[sel], floors[sel]))
     return out
