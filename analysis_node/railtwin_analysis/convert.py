@@ -39,6 +39,7 @@ def detection_msg(f: Finding) -> Detection:
     msg.header.stamp = time_msg(f.stamp_ns)
     msg.kind = f.kind_code
     msg.kind_name = f.kind
+    msg.label = f.label
     msg.state = f.state_code
     msg.source = f.source
     msg.frequency = float(f.frequency)

@@ -6,7 +6,7 @@ sim_node:
     preset: suspended_monorail
     speed_source: odometry
     odom_topic: /measured/odom
-    block_size: 100
+    block_size: 200
     qos: reliable
     # What-ifs: any preset parameter as model.<key>, changeable while running, e.g.
     # model.secondary.stiffness: 300000.0

@@ -48,7 +48,9 @@ SPECS = (
     ParamSpec('preset', 'suspended_monorail', 'vehicle preset (name or TOML path)', **_RO),
     ParamSpec('set', [''], 'start-up what-ifs as key=value (preset keys)', **_RO),
     ParamSpec('sample_rate', 2000.0, 'output sampling rate (Hz)', minimum=1.0, maximum=20000.0, **_RO),
-    ParamSpec('block_size', 100, 'samples per published block', minimum=1, maximum=20000, **_RO),
+    ParamSpec(
+        'block_size', 200, 'samples per published block (0.1 s at 2 kHz)', minimum=1, maximum=20000, **_RO
+    ),
     ParamSpec(
         'speed_source', 'odometry', 'speed from odometry or a profile', choices=('odometry', 'profile'), **_RO
     ),

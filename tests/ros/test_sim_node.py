@@ -62,10 +62,10 @@ def test_profile_run_publishes_13_continuous_streams_and_odometry(ros: RosRun, t
     assert floor[0].channels == (33,)  # vertical model: z only
     assert floor[0].unavailable_channels == (31, 32)  # declared, not filled
     assert np.all(np.isfinite(np.concatenate([b.samples for b in floor])))
-    assert len(odom) == 40
+    assert len(odom) == 20  # one per block of 200 samples
     np.testing.assert_allclose([o.speed for o in odom], 20 * KMH)
-    # Distance is the integral of the speed: 20 km/h for 0.05 s per block.
-    np.testing.assert_allclose(np.diff([o.distance for o in odom]), 20 * KMH * 0.05, rtol=1e-9)
+    # Distance is the integral of the speed: 20 km/h for 0.1 s per block.
+    np.testing.assert_allclose(np.diff([o.distance for o in odom]), 20 * KMH * 0.1, rtol=1e-9)
 
 
 @pytest.mark.ros
@@ -99,10 +99,10 @@ def test_twin_follows_a_replay_in_lock_step_on_the_recorded_timeline(ros: RosRun
     assert all((b.stamp_ns - t0) % 500_000 == 0 for b in twin)
     assert twin[0].stamp_ns == m_odom[0].stamp_ns
     # Contiguous and covering the replayed span to within one block.
-    assert [b.first_sample_index for b in twin] == list(range(0, 100 * len(twin), 100))
+    assert [b.first_sample_index for b in twin] == list(range(0, 200 * len(twin), 200))
     m_end = measured[-1].stamp_ns + round(measured[-1].n_samples * NS_PER_S / 2000)
     t_end = twin[-1].stamp_ns + round(twin[-1].n_samples * NS_PER_S / 2000)
-    assert abs(m_end - t_end) <= 2 * 50_000_000
+    assert abs(m_end - t_end) <= 2 * 100_000_000  # two blocks
     # The twin runs the recorded speed history.
     m_t = np.array([o.stamp_ns for o in m_odom], dtype=np.float64)
     m_v = np.array([o.speed for o in m_odom])
@@ -164,8 +164,8 @@ def test_what_if_takes_effect_without_a_gap_and_bad_values_are_refused(ros: RosR
     assert 'secondary.stiffness=300000' in applied[-1]['overrides']
     ros.finish(sim, timeout=60)
     summary = last_json(ros.finish(monitor))
-    assert summary['lost_samples'] == 0
-    assert all(c['samples'] == 12000 for c in summary['topics'].values())  # type: ignore[union-attr]
+    assert summary['lost_samples'] == 0  # no gap in the index across the change
+    assert all(c['next_index'] == 12000 for c in summary['topics'].values())  # type: ignore[union-attr]
 
 
 @pytest.mark.ros
@@ -225,11 +225,11 @@ def test_a_paused_replay_pauses_the_twin(ros: RosRun, client: Node) -> None:
     assert cli.wait_for_service(timeout_sec=10.0)
     rclpy.spin_until_future_complete(client, cli.call_async(Trigger.Request()), timeout_sec=10.0)
     spin(3.0)
-    assert len(received) >= 20  # about 3 s of signal at 1x: 60 blocks of 0.05 s
+    assert len(received) >= 15  # about 3 s of signal at 1x: 30 blocks of 0.1 s
     pause = client.create_client(Trigger, '/replay/pause')
     rclpy.spin_until_future_complete(client, pause.call_async(Trigger.Request()), timeout_sec=10.0)
     spin(1.0)
     at_pause = len(received)
     spin(2.0)
     assert len(received) == at_pause
-    assert received == list(range(0, 100 * len(received), 100))
+    assert received == list(range(0, 200 * len(received), 200))

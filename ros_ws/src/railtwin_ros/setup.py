@@ -25,6 +25,7 @@ setup(
             'topic_monitor = railtwin_ros.topic_monitor:main',
             'record = railtwin_ros.record:main',
             'replay = railtwin_ros.replay:main',
+            'run_status = railtwin_ros.run_status:main',
         ],
     },
 )

@@ -38,6 +38,21 @@ def find_executable(package: str, executable: str, env: Mapping[str, str] | None
     raise RailtwinError(msg)
 
 
+def find_share(package: str, relpath: str, env: Mapping[str, str] | None = None) -> Path:
+    """An installed data file ``<prefix>/share/<package>/<relpath>`` (ament layout).
+
+    Raises:
+        RailtwinError: Not found under any prefix of ``AMENT_PREFIX_PATH``.
+    """
+    prefixes = [p for p in (env or os.environ).get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    for prefix in prefixes:
+        path = Path(prefix) / 'share' / package / relpath
+        if path.is_file():
+            return path
+    msg = f'no file {relpath} in package {package} (source scripts/env.sh after make setup)'
+    raise RailtwinError(msg)
+
+
 def _format_value(value: object) -> str:
     if isinstance(value, bool):
         return 'true' if value else 'false'

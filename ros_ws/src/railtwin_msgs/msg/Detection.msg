@@ -17,6 +17,8 @@ std_msgs/Header header
 
 uint8 kind
 string kind_name                    # e.g. "wheel_eccentricity"
+string label                        # what it is about, e.g. "order 1", "ribs (1.6 m)"; with source and
+                                    # kind it identifies the finding across updates
 uint8 state
 string source                       # "measured" or "sim"
 

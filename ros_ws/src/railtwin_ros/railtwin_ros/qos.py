@@ -28,8 +28,9 @@ from rclpy.qos import (
 StreamQos = Literal['reliable', 'sensor_data']
 STREAM_QOS: tuple[StreamQos, ...] = get_args(StreamQos)
 
-#: Queue depth of reliable block streams (blocks): 2.5 s of blocks of 0.05 s.
-RELIABLE_DEPTH = 50
+#: Queue depth of reliable block streams (blocks): 20 s of 0.1 s blocks at 1x, 1 s at 20x. A deep
+#: queue lets a briefly starved subscriber catch up instead of losing blocks (about 1 kB each).
+RELIABLE_DEPTH = 200
 
 
 def stream_qos(kind: str, depth: int = RELIABLE_DEPTH) -> QoSProfile:

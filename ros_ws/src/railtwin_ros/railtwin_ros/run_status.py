@@ -1,0 +1,104 @@
+"""``run_status``: one status line per second of a running twin session, and a final summary.
+
+Watches ``/measured/odom``, ``/analysis/spectrum`` (one channel, measured and twin) and
+``/analysis/detections``, and prints, once per wall second, the speed, the dominant frequency of
+the watched channel in the measurement and in the twin, and the active findings. On shutdown it
+prints the findings that were active at the end as one JSON line (``{"findings": [...]}``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from typing import Any
+
+from nav_msgs.msg import Odometry
+from railtwin.topics import DETECTION_TOPIC, SPECTRUM_TOPIC
+from railtwin_msgs.msg import Detection, Spectrum
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
+from rclpy.node import Node
+
+from railtwin_ros.lifecycle import run_node
+from railtwin_ros.params import ParamSpec, declare
+from railtwin_ros.qos import LATCHED_QOS
+
+SPECS = (
+    ParamSpec('channel', 33, 'layout channel whose dominant frequency is shown (33: floor/mid z)', minimum=1),
+    ParamSpec('odom_topic', '/measured/odom', 'odometry of the run', read_only=True),
+    ParamSpec('period', 1.0, 'wall time between status lines (s)', minimum=0.1, read_only=True),
+)
+
+
+class RunStatus(Node):
+    """Prints what the session is doing."""
+
+    def __init__(self) -> None:
+        super().__init__('run_status')
+        p = declare(self, SPECS)
+        self._channel = int(p['channel'])
+        self._speed = math.nan
+        self._stamp_s = math.nan
+        self._dominant: dict[str, float] = {}
+        self._active: dict[tuple[str, str, str], Detection] = {}
+        self.create_subscription(Odometry, p['odom_topic'], self._on_odom, 10)
+        self.create_subscription(Spectrum, SPECTRUM_TOPIC, self._on_spectrum, 100)
+        self.create_subscription(Detection, DETECTION_TOPIC, self._on_detection, LATCHED_QOS)
+        self.create_timer(float(p['period']), self._print, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _on_odom(self, msg: Odometry) -> None:
+        self._speed = msg.twist.twist.linear.x
+        self._stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+    def _on_spectrum(self, msg: Spectrum) -> None:
+        if msg.channel == self._channel:
+            self._dominant[msg.source] = msg.dominant_frequency
+
+    def _on_detection(self, msg: Detection) -> None:
+        key = (msg.source, msg.kind_name, msg.label)
+        if msg.state == Detection.STATE_ACTIVE:
+            self._active[key] = msg
+        else:
+            self._active.pop(key, None)
+
+    def _print(self) -> None:
+        kinds = sorted({f'{k[1]}({k[0]})' for k in self._active})
+        fm = self._dominant.get('measured', math.nan)
+        ft = self._dominant.get('sim', math.nan)
+        sys.stdout.write(
+            f'v={self._speed * 3.6:5.1f} km/h  ch{self._channel} dominant: measured {fm:5.2f} Hz, '
+            f'twin {ft:5.2f} Hz  active: {", ".join(kinds) or "none"}\n'
+        )
+        sys.stdout.flush()
+
+    def findings(self) -> list[dict[str, Any]]:
+        """The findings active now, strongest first."""
+        rows = [
+            {
+                'source': d.source,
+                'kind': d.kind_name,
+                'label': d.label,
+                'frequency_hz': d.frequency,
+                'wavelength_m': d.wavelength,
+                'order': d.order,
+                'speed_min_kmh': d.speed_min * 3.6,
+                'speed_max_kmh': d.speed_max * 3.6,
+                'mode_kind': d.mode_kind,
+                'mode_frequency_hz': d.mode_frequency,
+                'confidence': d.confidence,
+                'summary': d.summary,
+            }
+            for d in self._active.values()
+        ]
+        return sorted(rows, key=lambda r: -float(r['confidence']))
+
+    def close(self) -> None:
+        """Print the final findings as one JSON line."""
+        sys.stdout.write(json.dumps({'findings': self.findings()}, allow_nan=True) + '\n')
+        sys.stdout.flush()
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run railtwin_ros run_status``."""
+    sys.exit(run_node(RunStatus, args))
