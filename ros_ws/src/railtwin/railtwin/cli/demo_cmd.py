@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         'demo',
-        help='replay the bundled run against the twin over ROS 2, then report (needs the colcon install tree)',
+        help='replay the bundled run against the twin over ROS 2, then report (needs make setup)',
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -129,7 +129,8 @@ def run(args: argparse.Namespace) -> int:
     twin_bag = out / 'twin'
     sink = _Sink(verbose=args.verbose)
     print(
-        f'railtwin demo: replaying {bag} at {args.rate:g}x against the {args.preset} twin (domain {args.domain_id})'
+        f'railtwin demo: replaying {bag} at {args.rate:g}x against the {args.preset} twin '
+        f'(domain {args.domain_id})'
     )
     reason = Supervisor(run_config(bag, twin_bag, args.preset, args.rate, args.domain_id), sink=sink).run()
     (out / 'nodes.log').write_text('\n'.join(sink.lines) + '\n', encoding='utf-8')
