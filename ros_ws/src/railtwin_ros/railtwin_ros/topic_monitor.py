@@ -44,6 +44,12 @@ SPECS = (
     ),
     ParamSpec('summary_path', '', 'also write the JSON summary to this file', read_only=True),
     ParamSpec('quiet', default=False, description='no status lines, only the summary'),
+    ParamSpec(
+        'slow_ms', 0.0, 'test aid: busy time per received block (ms), to make a slow subscriber', minimum=0.0
+    ),
+    ParamSpec(
+        'slow_until', 0, 'test aid: be slow only while the stream index is below this (0: always)', minimum=0
+    ),
 )
 
 
@@ -60,6 +66,8 @@ class TopicMonitor(Node):
         self._timeout = float(p['timeout'])
         self._summary_path = str(p['summary_path'])
         self._quiet = bool(p['quiet'])
+        self._slow_s = float(p['slow_ms']) / 1000.0
+        self._slow_until = int(p['slow_until'])
         self._tracker = ContinuityTracker()
         self._stamp_errors: dict[str, int] = dict.fromkeys(topics, 0)
         self._first: dict[str, tuple[int, int, float]] = {}
@@ -84,6 +92,8 @@ class TopicMonitor(Node):
         if abs(stamp - expected) > STAMP_TOLERANCE_NS:
             self._stamp_errors[topic] += 1
         self._last_rx = time.monotonic()
+        if self._slow_s and (not self._slow_until or idx < self._slow_until):
+            time.sleep(self._slow_s)
 
     def _tick(self) -> None:
         now = time.monotonic()

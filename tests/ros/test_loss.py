@@ -1,0 +1,46 @@
+"""Induced message loss (best-effort QoS and a slow subscriber) is counted exactly.
+
+The SYNTHETIC source publishes a known number of samples; the monitor is made slow for the
+first part of the stream, so best-effort delivery drops blocks, then keeps up so that the final
+block arrives. Every sample is then either received or counted as lost, none twice.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.conftest import RosRun, last_json
+
+TOPIC = '/sim/floor/mid/accel'
+
+
+@pytest.mark.ros
+def test_losses_are_counted_exactly_from_the_sample_index(ros: RosRun) -> None:
+    total = 40_000  # 20 s of signal at 2 kHz, in blocks of 100
+    monitor = ros.start(
+        'railtwin_ros',
+        'topic_monitor',
+        topics=[TOPIC],
+        qos='sensor_data',
+        slow_ms=40.0,
+        slow_until=20_000,
+        timeout=3.0,
+        quiet=True,
+    )
+    source = ros.start(
+        'railtwin_ros',
+        'synthetic_source',
+        locations=['floor/mid'],
+        duration=total / 2000,
+        rate=10.0,
+        qos='sensor_data',
+        start_delay=2.0,
+    )
+    ros.finish(source, timeout=60)
+    counts = last_json(ros.finish(monitor))['topics'][TOPIC]  # type: ignore[index]
+    assert counts['lost_samples'] > 0, 'the slow subscriber should have lost blocks'
+    assert counts['next_index'] == total  # the last block arrived
+    first = counts['next_index'] - counts['samples'] - counts['lost_samples']
+    assert first == 0, 'received + lost must account for every published sample, from the first'
+    assert counts['repeats'] == 0
+    assert counts['samples'] % 100 == 0
