@@ -91,3 +91,19 @@ def test_decimation_keeps_the_peak() -> None:
     assert dec.size <= 101
     assert 517 in idx
     assert dec.max() == 5.0
+
+
+def test_wiggles_on_a_sloping_skirt_are_not_peaks_but_a_line_on_it_is() -> None:
+    # Synthetic amplitude spectrum: a 1/f^3 skirt (as below a strong low line) with 10 %
+    # wiggles every 2 lines, which rise far above the band median; and one true line.
+    k = np.arange(200, dtype=np.float64)
+    skirt = 1e-2 * ((k + 10) / 10) ** -3 * (1 + 0.1 * np.sin(np.pi * k))
+    amp = skirt.astype(np.float32)[:, None].copy()
+    lines = slice(20, 200)
+    assert find_peaks(amp[:, 0], 0.25, lines, snr=6.0, count=3).frequency.size == 0
+    amp[120, 0] += 20 * skirt[120]  # a line 20 x the local skirt, with its Hann neighbours
+    amp[119, 0] += 10 * skirt[119]
+    amp[121, 0] += 10 * skirt[121]
+    peaks = find_peaks(amp[:, 0], 0.25, lines, snr=6.0, count=3)
+    assert peaks.frequency.size == 1
+    assert peaks.frequency[0] == pytest.approx(120 * 0.25, abs=0.25)

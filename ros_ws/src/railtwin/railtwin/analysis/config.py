@@ -136,10 +136,10 @@ class DetectorConfig:
 
     Attributes:
         peak_snr: A spectral peak counts as evidence when its amplitude exceeds this many
-            times the local floor, the running median over 17 lines (1). For Gaussian noise
-            the amplitude of a line is Rayleigh distributed; 6 times the median is exceeded
-            with probability exp(-(6 * 1.177)^2 / 2) = 1.6e-11 per line (more where the
-            17-line median happens to be low, still below 1e-6).
+            times the median amplitude of the band (1), and stands out from its neighbours
+            (``spectra.find_peaks_all``). For Gaussian noise the amplitude of a line is
+            Rayleigh distributed; 6 times the median is exceeded with probability
+            exp(-(6 * 1.177)^2 / 2) = 1.6e-11 per line.
         peaks_per_window: Strongest peaks per channel and window kept as evidence.
         min_speed: Slower windows are not used for speed-related evidence (m/s).
         max_speed_spread: Windows whose speed varies by more than this fraction of its mean

@@ -31,8 +31,10 @@ F64 = npt.NDArray[np.float64]
 
 #: Floor of the log in the peak interpolation (m/s^2): keeps log() finite on exact zeros.
 _TINY = 1e-30
-#: Half-width of the running median that is a peak's floor (lines).
-LOCAL_HALF = 8
+#: A peak must be the largest within PROMINENCE_LINES lines and exceed PROMINENCE times
+#: the lines PROMINENCE_LINES away on both sides (see find_peaks_all).
+PROMINENCE = 1.3
+PROMINENCE_LINES = 3
 
 
 @lru_cache(maxsize=32)
@@ -164,8 +166,8 @@ class Peaks:
     Attributes:
         frequency: Interpolated frequencies (Hz), strongest first.
         amplitude: Interpolated amplitudes (m/s^2).
-        snr: Amplitude over the local floor (1).
-        floor: Local floor at each peak: the running median of the amplitudes (m/s^2).
+        snr: Amplitude over the floor (1).
+        floor: Floor at each peak: the median amplitude of the band (m/s^2).
     """
 
     frequency: F64
@@ -229,45 +231,42 @@ def dominant_all(amp: F32, df: float, lines: slice) -> tuple[F64, F64]:
     return interpolate_peaks(amp, rows, np.arange(amp.shape[1]), df)
 
 
-def local_floor(seg: F32, half: int = LOCAL_HALF) -> F32:
-    """Running median of ``seg`` (nl, c) over 2 half + 1 lines (reflected at the edges).
-
-    The floor a peak is compared with: on a sloping spectrum (the skirt of a strong low line,
-    a resonance flank) a band-wide median would let the window's sidelobe ripples pass as
-    peaks; the local median does not.
-    """
-    if seg.shape[0] < 2 * half + 1:
-        return np.broadcast_to(np.median(seg, axis=0), seg.shape).astype(np.float32)
-    padded = np.pad(seg, ((half, half), (0, 0)), mode='reflect')
-    windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1, axis=0)  # (nl, c, w)
-    return np.asarray(np.median(windows, axis=-1), dtype=np.float32)
-
-
 def find_peaks_all(amp: F32, df: float, lines: slice, *, snr: float, count: int) -> list[Peaks]:
-    """The ``count`` strongest local maxima of every column of ``amp`` (nf, c) in ``lines``.
+    """The ``count`` strongest peaks of every column of ``amp`` (nf, c) in ``lines``.
 
-    A peak counts when it exceeds ``snr`` times the local floor (:func:`local_floor`).
+    A peak is the largest line within ``PROMINENCE_LINES`` lines on either side, exceeds
+    ``snr`` times the band's median amplitude, and exceeds ``PROMINENCE`` times both lines
+    ``PROMINENCE_LINES`` away. The last two tests reject the small wiggles on a sloping
+    spectrum (the skirt of a strong low line, a resonance flank), which rise above a
+    band-wide floor without being lines. A steady line's main lobe is narrower than three
+    lines; a line that has just begun (a short burst at the end of the window) is wider,
+    which is why the factor stays small (1.3) rather than 2: it keeps the onset latency.
     """
     seg = amp[lines]
     n_cols = amp.shape[1]
+    floors = np.median(seg, axis=0) if seg.shape[0] else np.zeros(n_cols)
     empty = np.zeros(0)
-    if seg.shape[0] < 3:  # noqa: PLR2004
-        return [Peaks(empty, empty, empty, empty) for _ in range(n_cols)]
-    floor = local_floor(seg)
-    inner = seg[1:-1]
-    is_max = (inner > seg[:-2]) & (inner >= seg[2:]) & (inner > snr * floor[1:-1]) & (floor[1:-1] > 0)
-    rows, cols = np.nonzero(is_max)
+    d = PROMINENCE_LINES
+    if seg.shape[0] < 2 * d + 1:
+        return [Peaks(empty, empty, empty, np.full(0, f)) for f in floors]
+    n = seg.shape[0]
+    inner = seg[d : n - d]
+    is_max = np.ones(inner.shape, dtype=bool)
+    for k in range(1, d + 1):  # the largest line within +-d lines
+        is_max &= (inner > seg[d - k : n - d - k]) & (inner >= seg[d + k : n - d + k])
+    prominent = (inner > PROMINENCE * seg[: n - 2 * d]) & (inner > PROMINENCE * seg[2 * d :])
+    rows, cols = np.nonzero(is_max & prominent & (inner > snr * floors[None, :]) & (floors[None, :] > 0))
     vals = inner[rows, cols]
     order = np.lexsort((-vals, cols))  # by column, strongest first
     rows, cols = rows[order], cols[order]
     starts = np.searchsorted(cols, np.arange(n_cols))
     rank = np.arange(cols.size) - starts[cols]
     keep = rank < count
-    rows, cols = rows[keep] + 1, cols[keep]
-    floors = floor[rows, cols].astype(np.float64)
-    freq, level = interpolate_peaks(amp, rows + (lines.start or 0), cols, df)
+    rows, cols = rows[keep] + d + (lines.start or 0), cols[keep]
+    freq, level = interpolate_peaks(amp, rows, cols, df)
     out = []
     for j in range(n_cols):
         sel = cols == j
-        out.append(Peaks(freq[sel], level[sel], level[sel] / floors[sel], floors[sel]))
+        floor = float(floors[j])
+        out.append(Peaks(freq[sel], level[sel], level[sel] / floor, np.full(int(sel.sum()), floor)))
     return out
