@@ -158,7 +158,7 @@ class DetectorConfig:
         max_wheel_order: Highest wheel polygon order considered (1).
         max_track_harmonic: Highest harmonic k of a track spacing (lambda = spacing / k) (1).
         fixed_band: Band of the speed-independent P2 detector (Hz).
-        fixed_merge: Fixed lines closer than this (relative) are one band (1).
+        fixed_merge: Fixed lines closer than this (relative) to a neighbour are one band (1).
         resonance_near: Relative distance |f / f_mode - 1| counted as at the mode (1).
         resonance_far: Relative distance counted as away from the mode (1).
         resonance_gain: Amplitude gain near the mode over away from it that counts as
@@ -183,7 +183,7 @@ class DetectorConfig:
     max_wheel_order: int = 24
     max_track_harmonic: int = 3
     fixed_band: tuple[float, float] = (20.0, 100.0)
-    fixed_merge: float = 0.15
+    fixed_merge: float = 0.2
     resonance_near: float = 0.1
     resonance_far: float = 0.25
     resonance_gain: float = 2.0

@@ -290,8 +290,10 @@ class FixedBandDetector:
     def propose(self, ctx: Context) -> list[Candidate]:
         """One candidate per band of fixed lines inside the P2 band with axle-box evidence.
 
-        Fixed lines closer than ``fixed_merge`` (relative) form one band: a broad resonance
-        hump driven by random excitation shows its peak at wandering frequencies inside it.
+        Fixed lines closer than ``fixed_merge`` (relative) to their neighbour form one band: a
+        broad, damped resonance hump driven by random excitation shows its peak at wandering
+        frequencies inside it (the P2 mode of seed 001's preset has a damping ratio of 0.24,
+        a half-power bandwidth of half its frequency).
         """
         lo, hi = self.cfg.fixed_band
         now_s = ctx.now_ns / 1e9
@@ -306,7 +308,7 @@ class FixedBandDetector:
         found.sort(key=lambda item: item[0])
         groups: list[list[tuple[float, float, Line]]] = []
         for item in found:
-            if groups and item[0] <= groups[-1][0][0] * (1.0 + self.cfg.fixed_merge):
+            if groups and item[0] <= groups[-1][-1][0] * (1.0 + self.cfg.fixed_merge):  # chained
                 groups[-1].append(item)
             else:
                 groups.append([item])
