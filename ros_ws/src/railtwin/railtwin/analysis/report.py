@@ -88,8 +88,13 @@ def write_report(directory: Path, analyzer: Analyzer, info: ReportInput) -> list
 
 
 def _spectra_plot(plt: Any, directory: Path, an: Analyzer, loc: str) -> Path:
-    fig, axes = plt.subplots(1, len(an.config.bands), figsize=(6 * len(an.config.bands), 3.6), squeeze=False)
-    for ax, band in zip(axes[0], an.config.bands, strict=True):
+    bands = [
+        b
+        for b in an.config.bands
+        if any(an.mean_spectrum(src, loc, b.name) is not None for src in ('measured', 'sim'))
+    ] or list(an.config.bands[:1])
+    fig, axes = plt.subplots(1, len(bands), figsize=(6 * len(bands), 3.6), squeeze=False)
+    for ax, band in zip(axes[0], bands, strict=True):
         for source, style in (('measured', '-'), ('sim', '--')):
             got = an.mean_spectrum(source, loc, band.name)
             if got is None:
