@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from railtwin.bag import BagWriter
+from railtwin.bag import BagReader, BagWriter
 from railtwin.blocks import AccelBlock
 from railtwin.cli.main import main
 from railtwin.topics import accel_topic, odom_topic
@@ -157,3 +157,41 @@ def test_bad_input_is_one_line_and_exit_2(
     assert len(err.splitlines()) == 1
     assert pattern in err
     assert err.startswith('railtwin analyze: error:')
+
+
+@pytest.mark.skipif(not (REFERENCE / 'metadata.yaml').exists(), reason='reference bag not bundled')
+def test_reference_bag_table_dominant_frequencies(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # A twin bag that is the reference floor/mid stream x 0.8 (synthetic twin); the measured
+    # dominant frequency of each 5 km/h band must be the generator's passing frequency
+    # v / (2 pi 0.263 m) at the plateau speeds 10..30 km/h (bags/README.md), to 1 %.
+    twin = tmp_path / 'twin'
+    with BagReader(REFERENCE) as ref, BagWriter(twin) as out:
+        for _, b in ref.blocks(['/measured/floor/mid/accel']):
+            out.write_block(
+                accel_topic('sim', b.location),
+                AccelBlock(
+                    stamp_ns=b.stamp_ns,
+                    location=b.location,
+                    sample_rate=b.sample_rate,
+                    first_sample_index=b.first_sample_index,
+                    channels=b.channels,
+                    axes=b.axes,
+                    samples=(0.8 * b.samples).astype(np.float32),
+                    unavailable_channels=b.unavailable_channels,
+                ),
+            )
+    data = _json(
+        capsys, ['analyze', str(REFERENCE), '--against', str(twin), '--location', 'floor/mid', '--json']
+    )
+    rows = {
+        round((r['speed_low'] + r['speed_high']) / 2 * 3.6): r
+        for r in data['comparison']
+        if r['channel'] == 33
+    }
+    for kmh in (10, 15, 20, 25, 30):
+        expected = kmh / 3.6 / CIRC
+        r = rows[kmh]
+        assert abs(r['measured_dominant_frequency'] / expected - 1) < 0.01
+        assert r['twin_dominant_frequency'] == pytest.approx(r['measured_dominant_frequency'], rel=1e-3)
+        assert r['amplitude_ratio'] == pytest.approx(0.8, rel=0.01)
+        assert r['coherence'] > 0.99
