@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -195,3 +196,26 @@ def test_reference_bag_table_dominant_frequencies(tmp_path: Path, capsys: pytest
         assert r['twin_dominant_frequency'] == pytest.approx(r['measured_dominant_frequency'], rel=1e-3)
         assert r['amplitude_ratio'] == pytest.approx(0.8, rel=0.01)
         assert r['coherence'] > 0.99
+
+
+def test_data_quality_flags_are_printed_as_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bag = tmp_path / 'flawed'
+    events = [ev for ev in run(12.0, ramp(15, 15, 1.0), [], locations=('floor/mid',)) if ev.block is not None]
+    with BagWriter(bag) as out:
+        for i, ev in enumerate(events):
+            b = ev.block
+            assert b is not None
+            if i == 20:  # a lost block
+                continue
+            samples = b.samples.copy()
+            if i == 30:
+                samples[5, 2] = np.nan  # synthetic bad sample
+            out.write_block(accel_topic('measured', b.location), replace(b, samples=samples))
+    assert main(['analyze', str(bag)]) == 0
+    text = capsys.readouterr().out
+    line = text.strip().splitlines()[-1]
+    flags = json.loads(line)['flags']['/measured/floor/mid']
+    assert flags['gaps'] == 1
+    assert flags['lost_samples'] == 200
+    assert flags['nonfinite_samples'] == 1
+    assert flags['skipped_windows'] >= 1

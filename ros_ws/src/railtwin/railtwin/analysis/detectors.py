@@ -322,11 +322,13 @@ class FixedBandDetector:
         v_hi = max(ln.speed_max for _, _, ln in group)
         f_lo, f_hi = group[0][0], group[-1][0]
         confirmed = any(is_confirmed(ln, self.cfg) for _, _, ln in group)
-        state = (
-            f'stays put from {_kmh(v_lo)} to {_kmh(v_hi)} km/h'
-            if confirmed
-            else 'speed constant so far: not yet shown speed-independent'
-        )
+        if confirmed:
+            state = f'stays put from {_kmh(v_lo)} to {_kmh(v_hi)} km/h'
+        elif math.isfinite(v_lo):
+            state = 'speed constant so far: not yet shown speed-independent'
+        else:
+            state = 'no odometry: speed-independence cannot be shown'
+
         spread = f' (peaks {f_lo:.1f}-{f_hi:.1f} Hz)' if f_hi > f_lo else ''
         finding = Finding(
             kind='fixed_band',

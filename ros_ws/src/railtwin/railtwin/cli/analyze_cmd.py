@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import heapq
+import json
 import math
 from collections.abc import Iterator
 from contextlib import ExitStack
@@ -345,19 +346,13 @@ def _print(
         missing = sorted({r.channel for r in rows if not r.modelled})
         if missing:
             print(f'not modelled by the twin (not compared): channels {", ".join(map(str, missing))}')
-    print('\nData quality')
-    troubled = {
-        name: q
+    print('\nData quality flags (JSON; counters that are not zero, per stream)')
+    flags = {
+        name: {k: v for k, v in q.items() if v and k not in {'blocks', 'samples'}}
         for name, q in quality.items()
-        if any(v for k, v in q.items() if k not in {'blocks', 'samples'})
     }
-    for name, q in troubled.items():
-        print(
-            f'  {name}: '
-            + ', '.join(f'{k} {v}' for k, v in q.items() if v and k not in {'blocks', 'samples'})
-        )
-    if not troubled:
-        print(f'  {len(quality)} stream(s), no gaps, NaN, clipping or time jumps')
+    flags = {name: f for name, f in flags.items() if f}
+    print(json.dumps({'streams': len(quality), 'flags': flags, 'resets': an.resets}))
     if args.report:
         print(f'\nreport: {Path(args.report) / "index.html"}')
     return 0
