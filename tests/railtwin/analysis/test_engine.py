@@ -187,3 +187,23 @@ def test_detectors_go_stale_without_data() -> None:
     later = an.poll(T0 + 60 * 10**9).detector_status
     assert later['measured/fixed_band'].level == 'STALE'
     assert 'no data' in later['measured/fixed_band'].message
+
+
+def test_comparison_table_is_rebuilt_every_compare_interval_or_on_request() -> None:
+    an = Analyzer()
+    tables = 0
+    for i, b in enumerate(_noise_blocks(16.0)):
+        an.feed_odom('measured', OdomSample(b.stamp_ns, 0.0, 5.0))
+        an.feed_block('measured', b)
+        an.feed_block('sim', replace(b, samples=(0.5 * b.samples).astype(np.float32)))
+        if i % 10 == 9:  # every second of data
+            tables += bool(an.poll().comparison)
+    # first windows at 4 s, then every 5 s of data: 4, 9, 14 s
+    assert tables == 3
+    assert an.poll().comparison == ()  # nothing changed since
+    for b in _noise_blocks(1.0, start=32000):
+        an.feed_block('measured', b)
+    assert an.poll().comparison == ()  # changed, but not yet due
+    rows = an.poll(force_comparison=True).comparison
+    assert rows
+    assert {r.channel for r in rows} == {31, 32, 33}

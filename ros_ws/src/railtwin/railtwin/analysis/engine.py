@@ -52,7 +52,7 @@ class AnalysisOutput:
             asked for in full).
         findings: Findings that changed since the last poll.
         comparison: The whole comparison table when it changed since it was last returned and
-            ``compare_every_s`` has passed (always with ``full_spectra``), else ().
+            ``compare_every_s`` has passed (or ``force_comparison``), else ().
         location_status: Per ``/<source>/<location>``.
         detector_status: Per ``<source>/<detector>``.
         root_causes: Per source, the ranked root cause of its dominant speed line.
@@ -295,8 +295,16 @@ class Analyzer:
 
     # -- output --------------------------------------------------------------------------
 
-    def poll(self, now_ns: int | None = None, *, full_spectra: bool = False) -> AnalysisOutput:
-        """Spectra, changed findings, comparison and status since the last poll."""
+    def poll(
+        self, now_ns: int | None = None, *, full_spectra: bool = False, force_comparison: bool = False
+    ) -> AnalysisOutput:
+        """Spectra, changed findings, comparison and status since the last poll.
+
+        Args:
+            now_ns: The caller's clock (ns), for STALE; default: the newest data stamp.
+            full_spectra: Spectra with every line instead of decimated for viewers.
+            force_comparison: Return the comparison table even before ``compare_every_s``.
+        """
         now = now_ns if now_ns is not None else max(self._latest_ns.values(), default=0)
         viewer = None if full_spectra else self.config.viewer_lines
         spectra: list[ChannelSpectrum] = []
@@ -310,7 +318,7 @@ class Analyzer:
                 data_ns = self._latest_ns.get(source)
                 if data_ns is not None:
                     findings.extend(self.bank.evaluate(source, band, store, data_ns))
-        comparison = self._comparison_rows(now, force=full_spectra)
+        comparison = self._comparison_rows(now, force=force_comparison)
         return AnalysisOutput(
             stamp_ns=now,
             spectra=tuple(spectra),
