@@ -26,6 +26,7 @@ SECTIONS: dict[str, tuple[str, str]] = {
     'dynamics': ('dynamics', 'run_dynamics_benchmark'),
     'bags': ('bags', 'run_bag_benchmark'),
     'analysis': ('analysis', 'run_analysis_benchmark'),
+    'nodes': ('ros_nodes', 'run_node_benchmark'),
 }
 
 

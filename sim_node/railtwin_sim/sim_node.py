@@ -67,7 +67,7 @@ SPECS = (
     ),
     ParamSpec('seed', 0, 'seed of the random parts (irregularity phases, sensor noise)', minimum=0, **_RO),
     ParamSpec('qos', 'reliable', 'QoS of the published streams', choices=STREAM_QOS, **_RO),
-    ParamSpec('tick_period', 0.005, 'wall time between checks for due blocks (s)', minimum=0.001, **_RO),
+    ParamSpec('tick_period', 0.02, 'wall time between checks for due blocks (s)', minimum=0.001, **_RO),
     ParamSpec('diagnostics_period', 1.0, 'wall time between /diagnostics messages (s)', minimum=0.1, **_RO),
 )
 
