@@ -171,3 +171,19 @@ def test_seed_000_measured_frequencies_cannot_separate_wheel_from_ribs() -> None
     assert 1.59 < root.wavelength < 1.65
     assert root.verdict == 'undecided'
     assert {r.label for r in root.ranked} == {'order 1', 'ribs (1.6 m)'}
+
+
+def test_a_line_reaching_a_mode_at_the_top_speed_is_a_one_sided_resonance() -> None:
+    # Synthetic, seed-001-like: the order-1 line rises onto a 3.0 Hz mode at the end of the
+    # ramp (10 -> 18.5 km/h: 1.68 -> 3.11 Hz) and is never seen above it.
+    an = Analyzer(rolling_radius=R, modes=[BODY_MODE, Mode(3.3, 'carbody_pitch', 'close but further')])
+    line = LineSpec(0.1, wavelength=CIRC, locations=AXLES_AND_FLOOR, resonance=(3.0, 0.1))
+    drive(an, run(90.0, ramp(10, 18.5, 90.0), [line]))
+    res = [f for f in an.bank.all_findings() if f.kind == 'resonance' and f.state == 'active']
+    assert [f.mode_kind for f in res] == ['carbody_bounce']  # the peak belongs to the closer mode
+    assert 'reaches' in res[0].summary
+    two_sided = Analyzer(rolling_radius=R, modes=[BODY_MODE])
+    drive(two_sided, run(120.0, ramp(10, 30, 120.0), [line]))
+    (crossed,) = [f for f in two_sided.bank.all_findings() if f.kind == 'resonance']
+    assert 'crosses' in crossed.summary
+    assert crossed.confidence > res[0].confidence

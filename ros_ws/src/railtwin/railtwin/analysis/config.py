@@ -238,9 +238,10 @@ class AnalysisConfig:
         clip_min_level: The flat-top test ignores values below this magnitude (m/s^2), so
             that quiet, quantised data is not mistaken for clipping.
         stale_timeout_s: A location without data for this long is STALE (s).
-        speed_map_max: Upper speed of the speed-frequency map (m/s).
+        speed_map_max: Upper speed of the speed-frequency maps (m/s); 432 km/h covers seed 001.
         speed_map_step: Speed bin of the speed-frequency map (m/s).
-        freq_map_step: Frequency bin of the speed-frequency map (Hz).
+        freq_map_step: Smallest frequency bin of the maps (Hz); each band's map uses its
+            own line spacing when that is coarser.
         compare_speed_band: Width of a comparison speed band (m/s); 5 km/h by default.
         compare_every_s: The comparison table is rebuilt at most this often (s of data).
         viewer_lines: Lines of a decimated spectrum for viewers (1).
@@ -254,7 +255,7 @@ class AnalysisConfig:
     clip_run: int = 8
     clip_min_level: float = 1.0
     stale_timeout_s: float = 2.0
-    speed_map_max: float = 40.0
+    speed_map_max: float = 120.0
     speed_map_step: float = 0.5
     freq_map_step: float = 0.25
     compare_speed_band: float = 5.0 / 3.6

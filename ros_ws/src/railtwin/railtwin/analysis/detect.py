@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 
 from railtwin.analysis.candidates import WavelengthCandidate
 from railtwin.analysis.config import BandConfig, DetectorConfig
-from railtwin.analysis.detectors import Context, FixedBandDetector, ModeLike, WavelengthDetector
+from railtwin.analysis.detectors import Context, FixedBandDetector, ModeLike, Profiles, WavelengthDetector
 from railtwin.analysis.findings import Candidate, Finding, FindingKind, FindingTracker
 from railtwin.analysis.lines import EvidenceStore, find_lines
 from railtwin.analysis.resonance import ResonanceDetector
@@ -66,8 +66,19 @@ class DetectorBank:
         """Forget the trackers and root causes of a source."""
         self._state.pop(source, None)
 
-    def evaluate(self, source: str, band: BandConfig, store: EvidenceStore, now_ns: int) -> list[Finding]:
-        """Run the detectors on one store; the findings that changed."""
+    def evaluate(
+        self,
+        source: str,
+        band: BandConfig,
+        store: EvidenceStore,
+        now_ns: int,
+        profiles: Profiles | None = None,
+    ) -> list[Finding]:
+        """Run the detectors on one store; the findings that changed.
+
+        ``profiles`` gives the run-long amplitude along a speed line per location (for the
+        resonance detector); without it no resonance is looked for.
+        """
         state = self._state.setdefault(source, _SourceState())
         n = store.total_written
         if state.evaluated_n.get(band.name) == n and now_ns == state.evaluated_ns.get(band.name):
@@ -98,6 +109,7 @@ class DetectorBank:
             min_windows=band.min_evidence_windows,
             rolling_radius=self.rolling_radius,
             cfg=cfg,
+            profiles=profiles,
         )
         proposals: list[Candidate] = []
         for det in self.detectors.values():

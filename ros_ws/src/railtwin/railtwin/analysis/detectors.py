@@ -14,7 +14,7 @@ the candidate's probability among the plausible explanations of the line.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -34,6 +34,15 @@ _SHADOW = 0.5
 _FRAGMENT = 3.0
 #: ... when fewer than this share of the smaller line's (window, channel) pairs coexist.
 _FRAGMENT_SHARE = 0.2
+
+
+#: Per speed bin along a line: centre speed (m/s), amplitude (m/s^2, NaN: no data), windows,
+#: centre frequency of the map cell used (Hz).
+LineProfile = tuple[
+    npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.float64]
+]
+#: (location index, wavelength m) -> the run-long profile along f = v / wavelength, or None.
+Profiles = Callable[[int, float], LineProfile | None]
 
 
 class ModeLike(Protocol):
@@ -63,10 +72,13 @@ class Context:
         records: Evidence records (see ``lines.FIELDS``).
         speed_lines: Lines of constant wavelength.
         fixed_lines: Lines of constant frequency.
-        speed_labels: Per record, the index of its speed line or -1.
-        fixed_labels: Per record, the index of its fixed line or -1.
         min_windows: Windows a finding needs (the band's ``min_evidence_windows``).
         rolling_radius: Rolling radius (m), or None.
+        speed_labels: Per record, the index of its speed line or -1.
+        fixed_labels: Per record, the index of its fixed line or -1.
+        live_speed: Speed lines that are not by-products of other lines.
+        live_fixed: Fixed lines that are not by-products of other lines.
+        profiles: The run-long amplitude along a speed line per location, or None.
     """
 
     source: str
@@ -81,6 +93,7 @@ class Context:
     fixed_labels: npt.NDArray[np.intp] = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     live_speed: list[Line] = field(default_factory=list)
     live_fixed: list[Line] = field(default_factory=list)
+    profiles: Profiles | None = None
 
     @classmethod
     def build(
@@ -95,6 +108,7 @@ class Context:
         min_windows: int,
         rolling_radius: float | None,
         cfg: DetectorConfig,
+        profiles: Profiles | None = None,
     ) -> Context:
         """A context with the line labels and the live lines worked out once."""
         n = records.shape[0]
@@ -109,6 +123,7 @@ class Context:
             rolling_radius=rolling_radius,
             speed_labels=labels(speed_lines, n),
             fixed_labels=labels(fixed_lines, n),
+            profiles=profiles,
         )
         ctx.live_speed.extend(_live_speed_lines(ctx, cfg))
         ctx.live_fixed.extend(_live_fixed_lines(ctx, cfg))

@@ -23,7 +23,7 @@ from railtwin.analysis.candidates import wavelength_candidates
 from railtwin.analysis.compare import Comparison, ComparisonRow
 from railtwin.analysis.config import DEFAULT_TRACK_SPACINGS, AnalysisConfig, BandConfig, Place
 from railtwin.analysis.detect import DetectorBank
-from railtwin.analysis.detectors import ModeLike
+from railtwin.analysis.detectors import LineProfile, ModeLike, Profiles
 from railtwin.analysis.findings import Finding
 from railtwin.analysis.lines import FIELDS, EvidenceStore
 from railtwin.analysis.rootcause import RootCause
@@ -317,7 +317,9 @@ class Analyzer:
                 store = self._stores[(source, band.name)]
                 data_ns = self._latest_ns.get(source)
                 if data_ns is not None:
-                    findings.extend(self.bank.evaluate(source, band, store, data_ns))
+                    findings.extend(
+                        self.bank.evaluate(source, band, store, data_ns, self._profiles(source, band.name))
+                    )
         comparison = self._comparison_rows(now, force=force_comparison)
         return AnalysisOutput(
             stamp_ns=now,
@@ -391,10 +393,22 @@ class Analyzer:
                 setattr(total, name, getattr(total, name) + value)
         return total
 
-    def speed_map(self, source: str, location: str) -> SpeedFrequencyMap | None:
-        """The speed-frequency map of one stream, or None."""
+    def speed_map(self, source: str, location: str, band: str | None = None) -> SpeedFrequencyMap | None:
+        """The speed-frequency map of one stream in one band (default: the first), or None."""
         views = self._accum.get((source, location))
-        return views.speed_map if views else None
+        if views is None:
+            return None
+        return views.maps.get(band or self.config.bands[0].name)
+
+    def _profiles(self, source: str, band: str) -> Profiles:
+        """Amplitude along a line f = v / lambda from the maps of a source and band, per location."""
+        locations = self.layout.locations
+
+        def profile(loc: int, wavelength: float) -> LineProfile | None:
+            smap = self.speed_map(source, locations[loc], band)
+            return smap.profile(wavelength) if smap is not None else None
+
+        return profile
 
     def rms_by_speed(
         self, source: str, location: str

@@ -1,13 +1,22 @@
 """Resonance: an excitation line crossing a natural frequency of the twin, amplified.
 
-For a speed line (f = v / lambda, seen at several speeds) and a mode of frequency f_m,
-the records are grouped by rho = f / f_m. The line crosses the mode when it was seen both
-below (rho <= 1 - far) and above (rho >= 1 + far) it. On each channel the gain is the
-median amplitude near the mode (|rho - 1| <= near) over the median amplitude away from it;
-a channel where the line is not significant away from the mode counts with the detection
-threshold (peak_snr x floor) as its far amplitude, an upper bound, so the gain is a lower
-bound. The amplitude-vs-rho profile must peak near rho = 1. The crossing speed is
-v* = lambda f_m.
+For a speed line (f = v / lambda, seen at several speeds) and a mode of frequency f_m, the
+run-long amplitude along the line is read from each location's speed-frequency map (one
+value per speed bin: the largest mean amplitude on the line in that bin), so the evidence
+of low speeds is not lost when the record history rolls over. With rho = f / f_m:
+
+- the line crosses the mode when the map has it below (rho <= 1 - far), near
+  (|rho - 1| <= near) and above (rho >= 1 + far) the mode; a line seen below and near but
+  not (yet) above counts as reaching it, with a lower support (``ONE_SIDED``): the top speed
+  of a run brings the excitation onto the mode (seed 001: axle-box vibration strongest at
+  the top speed, 400 km/h);
+- the gain at a location is the largest amplitude near the mode over the median amplitude
+  away from it; it must reach ``resonance_gain``;
+- the profile must peak near the mode: its largest value for 1 - far < rho < 1 + 2 far lies
+  within ``near`` of rho = 1 (plus half a speed bin); a peak near two modes belongs to the
+  closer one.
+
+The crossing speed is v* = lambda f_m.
 """
 
 from __future__ import annotations
@@ -18,9 +27,18 @@ from collections.abc import Sequence
 import numpy as np
 
 from railtwin.analysis.config import DetectorConfig
-from railtwin.analysis.detectors import Context, ModeLike, is_confirmed, support
+from railtwin.analysis.detectors import Context, LineProfile, ModeLike, is_confirmed, support
 from railtwin.analysis.findings import Candidate, Finding
 from railtwin.analysis.lines import Line, column
+
+#: (gain, two-sided, windows near, v_min near (m/s), v_max near (m/s), peak frequency (Hz),
+#: peak speed bin) of a profile at one mode.
+_Gain = tuple[float, bool, int, float, float, float, int]
+
+#: Support factor of a line that reached the mode without being seen above it.
+ONE_SIDED = 0.8
+#: Modes of one kind closer than this (relative) are one resonance (degenerate pairs).
+_SAME_MODE = 0.02
 
 
 class ResonanceDetector:
@@ -28,7 +46,7 @@ class ResonanceDetector:
 
     def __init__(self, cfg: DetectorConfig, modes: Sequence[ModeLike], rolling_radius: float | None) -> None:
         self.cfg = cfg
-        self.modes = tuple(modes)
+        self.modes = _distinct_modes(modes)
         self.rolling_radius = rolling_radius
 
     @property
@@ -38,50 +56,60 @@ class ResonanceDetector:
 
     def propose(self, ctx: Context) -> list[Candidate]:
         """One candidate per (line, mode) crossing with amplification."""
+        if ctx.profiles is None:
+            return []
         out: list[Candidate] = []
         now_s = ctx.now_ns / 1e9
         for line in ctx.live_speed:
             if not is_confirmed(line, self.cfg) or support(line, ctx.min_windows, self.cfg, now_s) <= 0:
                 continue
-            for mode in self.modes:
-                cand = self._crossing(ctx, line, mode)
+            profiles = {loc: ctx.profiles(loc, line.wavelength) for loc in line.locations}
+            hits: dict[int, list[tuple[int, _Gain]]] = {}  # mode index -> (location, gain)
+            claimed: dict[tuple[int, int], tuple[float, int]] = {}  # (loc, peak bin) -> (distance, mode)
+            for k, mode in enumerate(self.modes):
+                fm = float(mode.frequency_hz)
+                for loc, prof in profiles.items():
+                    got = self._gain(prof, line, fm) if prof is not None and fm > 0 else None
+                    if got is None or got[0] < self.cfg.resonance_gain:
+                        continue
+                    hits.setdefault(k, []).append((loc, got))
+                    dist = abs(got[5] / fm - 1.0)
+                    if (loc, got[6]) not in claimed or dist < claimed[(loc, got[6])][0]:
+                        claimed[(loc, got[6])] = (dist, k)
+            for k, found in hits.items():
+                mine = [(loc, g) for loc, g in found if claimed[(loc, g[6])][1] == k]
+                cand = self._crossing(ctx, line, self.modes[k], mine) if mine else None
                 if cand is not None:
                     out.append(cand)
         return out
 
-    def _crossing(self, ctx: Context, line: Line, mode: ModeLike) -> Candidate | None:
+    def _crossing(
+        self, ctx: Context, line: Line, mode: ModeLike, hits: list[tuple[int, _Gain]]
+    ) -> Candidate | None:
         cfg = self.cfg
         fm = float(mode.frequency_hz)
-        if not fm > 0:
-            return None
-        sub = ctx.records[line.members]
-        rho = column(sub, 'freq') / fm
-        near = np.abs(rho - 1.0) <= cfg.resonance_near
-        below = rho <= 1.0 - cfg.resonance_far
-        above = rho >= 1.0 + cfg.resonance_far
-        if not (below.any() and above.any()):
-            return None
-        t = column(sub, 't')
-        near_windows = int(np.unique(t[near]).size)
+        best_gain, two_sided, near_windows, v_lo, v_hi, f_peak, _ = max(
+            (g for _, g in hits), key=lambda g: g[0]
+        )
         if near_windows < ctx.min_windows:
             return None
-        gains = self._gains(sub, near, below | above)
-        if not gains:
-            return None
-        best_ch = max(gains, key=lambda ch: gains[ch])
-        best_gain = gains[best_ch]
-        on_best = column(sub, 'channel') == best_ch
-        if best_gain < cfg.resonance_gain or not self._peaks_at_mode(sub[on_best], rho[on_best]):
-            return None
-        channels = tuple(sorted(ch for ch, g in gains.items() if g >= cfg.resonance_gain))
+        hit_locs = {loc for loc, _ in hits}
+        loc_of = dict(
+            zip(
+                column(ctx.records, 'channel').astype(int),
+                column(ctx.records, 'loc').astype(int),
+                strict=True,
+            )
+        )
+        channels = tuple(c for c in line.channels if loc_of.get(c) in hit_locs)
         strength = min(1.0, math.log(best_gain) / math.log(2.0 * cfg.resonance_gain))
         evidence = 0.5 + 0.5 * min(1.0, near_windows / (2.0 * ctx.min_windows))
-        sup = min(1.0, 0.5 + 0.5 * strength) * evidence
-        v_near = column(sub, 'speed')[near]
+        sup = min(1.0, 0.5 + 0.5 * strength) * evidence * (1.0 if two_sided else ONE_SIDED)
         v_star = line.wavelength * fm
         order = 2.0 * math.pi * self.rolling_radius / line.wavelength if self.rolling_radius else math.nan
+        verb = 'crosses' if two_sided else 'reaches (not seen above it yet)'
         summary = (
-            f'resonance: the line f = v / {line.wavelength:.3f} m crosses {mode.label} '
+            f'resonance: the line f = v / {line.wavelength:.3f} m {verb} {mode.label} '
             f'({mode.kind}, {fm:.2f} Hz) at {v_star * 3.6:.1f} km/h with gain {best_gain:.1f} '
             f'on {len(channels)} channel(s)'
         )
@@ -90,11 +118,11 @@ class ResonanceDetector:
             state='active',
             source=ctx.source,
             stamp_ns=ctx.now_ns,
-            frequency=float(np.median(column(sub, 'freq')[near])),
+            frequency=f_peak,
             wavelength=line.wavelength,
             order=order,
-            speed_min=float(v_near.min()),
-            speed_max=float(v_near.max()),
+            speed_min=v_lo,
+            speed_max=v_hi,
             channels=channels,
             confidence=sup,
             evidence_windows=near_windows,
@@ -104,31 +132,52 @@ class ResonanceDetector:
             summary=summary,
         )
         return Candidate(
-            key=f'resonance:{mode.label}', finding=finding, support=sup, match_value=line.wavelength
+            key=f'resonance:{mode.kind}:{fm:.3g}', finding=finding, support=sup, match_value=line.wavelength
         )
 
-    def _gains(self, sub: np.ndarray, near: np.ndarray, far: np.ndarray) -> dict[int, float]:
-        """Gain near / far per channel that has records near the mode."""
-        chans = column(sub, 'channel')
-        amp = column(sub, 'amp')
-        floor = column(sub, 'floor')
-        gains: dict[int, float] = {}
-        for ch in np.unique(chans[near]):
-            on = chans == ch
-            a_near = float(np.median(amp[on & near]))
-            if (on & far).any():
-                a_far = float(np.median(amp[on & far]))
-            else:  # not significant away from the mode: at most the detection threshold
-                a_far = self.cfg.peak_snr * float(np.median(floor[on & near]))
-            if a_far > 0:
-                gains[int(ch)] = a_near / a_far
-        return gains
+    def _gain(self, prof: LineProfile, line: Line, fm: float) -> _Gain | None:
+        """Gain of the profile at one mode, or None when the line does not peak there."""
+        cfg = self.cfg
+        speeds, amp, counts, freqs = prof
+        ok = np.isfinite(amp)
+        if not ok.any():
+            return None
+        rho = freqs / fm  # the map cell's frequency: finer than the speed bin's v / lambda
+        half_bin = (speeds[1] - speeds[0]) / 2 / line.wavelength / fm if speeds.size > 1 else 0.0
+        near = ok & (np.abs(rho - 1.0) <= cfg.resonance_near + half_bin)
+        below = ok & (rho <= 1.0 - cfg.resonance_far)
+        above = ok & (rho >= 1.0 + cfg.resonance_far)
+        if not (near.any() and below.any()):
+            return None
+        # The peak is looked for from the lower far limit up to twice as far above: a profile
+        # still rising there (an axle box's (2 pi f)^2 growth) has no peak at the mode.
+        local = ok & (rho > 1.0 - cfg.resonance_far) & (rho < 1.0 + 2.0 * cfg.resonance_far)
+        peak = int(np.argmax(np.where(local, amp, -np.inf)))
+        if not near[peak]:
+            return None
+        far = float(np.median(amp[below | above]))
+        if not far > 0:
+            return None
+        v_near = speeds[near]
+        return (
+            float(amp[peak]) / far,
+            bool(above.any()),
+            int(counts[near].sum()),
+            float(v_near.min()),
+            float(v_near.max()),
+            float(freqs[peak]),
+            peak,
+        )
 
-    def _peaks_at_mode(self, sub: np.ndarray, rho: np.ndarray) -> bool:
-        """True when one channel's median amplitude over rho bins (width ``near``) peaks at rho = 1."""
-        width = self.cfg.resonance_near
-        bins = np.round((rho - 1.0) / width).astype(int)
-        amp = column(sub, 'amp')
-        levels = {int(b): float(np.median(amp[bins == b])) for b in np.unique(bins)}
-        peak_bin = max(levels, key=lambda b: levels[b])
-        return abs(peak_bin) <= 1
+
+def _distinct_modes(modes: Sequence[ModeLike]) -> tuple[ModeLike, ...]:
+    """One mode per kind and frequency: degenerate pairs (one per bogie, ...) count once."""
+    out: list[ModeLike] = []
+    for m in sorted(modes, key=lambda m: float(m.frequency_hz)):
+        same = any(
+            o.kind == m.kind and abs(float(o.frequency_hz) / float(m.frequency_hz) - 1) <= _SAME_MODE
+            for o in out
+        )
+        if not same:
+            out.append(m)
+    return tuple(out)

@@ -29,12 +29,18 @@ class RunViews:
         self.channels = channels
         self.speed_step = config.speed_map_step
         self.rms_band = config.bands[0].name
-        self.speed_map = SpeedFrequencyMap(
-            speed_max=config.speed_map_max,
-            speed_step=config.speed_map_step,
-            freq_max=max(b.f_high for b in config.bands),
-            freq_step=config.freq_map_step,
-        )
+        # One map per band, over the band at its own line spacing (or the configured bin).
+        self.maps = {
+            b.name: SpeedFrequencyMap(
+                speed_max=config.speed_map_max,
+                speed_step=config.speed_map_step,
+                freq_min=b.f_low,
+                freq_max=b.f_high,
+                freq_step=max(config.freq_map_step, 1.0 / b.window_s),
+            )
+            for b in config.bands
+        }
+        self.speed_map = self.maps[self.rms_band]
         c = len(channels)
         self._rms_sum = np.zeros((self.speed_map.n_speed, c))  # sum of window mean squares
         self._rms_count = np.zeros((self.speed_map.n_speed, c), dtype=np.int64)
@@ -47,7 +53,7 @@ class RunViews:
         band_amp = res.amp[lines] if every else res.amp[lines][:, res.valid]
         # One level per line for the map: the RMS over the location's valid channels.
         level = np.sqrt(np.einsum('ij,ij->i', band_amp, band_amp, dtype=np.float64) / band_amp.shape[1])
-        self.speed_map.add(res.speed.mean, res.freqs[lines], level.astype(np.float32))
+        self.maps[res.band.name].add(res.speed.mean, res.freqs[lines], level.astype(np.float32))
         cols: slice | npt.NDArray[np.bool_] = slice(None) if every else res.valid
         if res.band.name == self.rms_band and math.isfinite(res.speed.mean):
             i = min(self.speed_map.n_speed - 1, int(res.speed.mean / self.speed_step))

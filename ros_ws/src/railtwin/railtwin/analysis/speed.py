@@ -129,15 +129,20 @@ class SpeedFrequencyMap:
         speed_step: Speed bin width (m/s).
         freq_max: Upper edge of the frequency axis (Hz).
         freq_step: Frequency bin width (Hz).
+        freq_min: Lower edge of the frequency axis (Hz).
     """
 
-    def __init__(self, *, speed_max: float, speed_step: float, freq_max: float, freq_step: float) -> None:
+    def __init__(
+        self, *, speed_max: float, speed_step: float, freq_max: float, freq_step: float, freq_min: float = 0.0
+    ) -> None:
         self.speed_step = speed_step
         self.freq_step = freq_step
+        self.freq_min = freq_min
         self.n_speed = max(1, math.ceil(speed_max / speed_step))
-        self.n_freq = max(1, math.ceil(freq_max / freq_step))
-        self._sum = np.zeros((self.n_speed, self.n_freq), dtype=np.float64)
-        self._count = np.zeros((self.n_speed, self.n_freq), dtype=np.int64)
+        self.n_freq = max(1, math.ceil((freq_max - freq_min) / freq_step))
+        # float32 sums and int32 counts: 8 bytes a cell keep a 240 x 80 map at 150 kB.
+        self._sum = np.zeros((self.n_speed, self.n_freq), dtype=np.float32)
+        self._count = np.zeros((self.n_speed, self.n_freq), dtype=np.int32)
 
     @property
     def speed_edges(self) -> npt.NDArray[np.float64]:
@@ -147,7 +152,7 @@ class SpeedFrequencyMap:
     @property
     def freq_edges(self) -> npt.NDArray[np.float64]:
         """Edges of the frequency bins (Hz)."""
-        return np.arange(self.n_freq + 1, dtype=np.float64) * self.freq_step
+        return self.freq_min + np.arange(self.n_freq + 1, dtype=np.float64) * self.freq_step
 
     def add(self, speed: float, freqs: npt.NDArray[np.float64], amp: npt.NDArray[np.float32]) -> None:
         """Add one spectrum (amplitude (m/s^2) at ``freqs`` (Hz)) seen at ``speed`` (m/s).
@@ -157,13 +162,13 @@ class SpeedFrequencyMap:
         if not math.isfinite(speed) or freqs.size == 0:
             return
         i = min(self.n_speed - 1, int(abs(speed) / self.speed_step))
-        j = np.floor(freqs / self.freq_step).astype(np.intp)
+        j = np.floor((freqs - self.freq_min) / self.freq_step).astype(np.intp)
         keep = (j >= 0) & (j < self.n_freq)
         if not keep.any():
             return
-        jk, ak = j[keep], amp[keep].astype(np.float64)
+        jk, ak = j[keep], amp[keep].astype(np.float32)
         if jk.size > 1 and np.any(jk[1:] == jk[:-1]):  # lines finer than the bins: keep the maximum
-            row = np.zeros(self.n_freq)
+            row = np.zeros(self.n_freq, dtype=np.float32)
             np.maximum.at(row, jk, ak)
             jk = np.unique(jk)
             ak = row[jk]
@@ -173,7 +178,41 @@ class SpeedFrequencyMap:
     def mean(self) -> npt.NDArray[np.float64]:
         """Mean amplitude per cell (m/s^2); NaN where nothing was added."""
         with np.errstate(invalid='ignore', divide='ignore'):
-            return np.where(self._count > 0, self._sum / np.maximum(self._count, 1), np.nan)
+            mean = self._sum.astype(np.float64) / np.maximum(self._count, 1)
+        return np.where(self._count > 0, mean, np.nan)
+
+    def profile(
+        self, wavelength: float
+    ) -> tuple[
+        npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.float64]
+    ]:
+        """Amplitude along the line f = v / wavelength, per speed bin.
+
+        In each speed row [v_i, v_i+1) the line spans v_i / wavelength .. v_i+1 / wavelength;
+        the largest mean amplitude over those frequency bins (and one either side) is taken.
+
+        Returns:
+            Speed bin centres (m/s), amplitude (m/s^2; NaN where the row has no data on the
+            line), the window count and the centre frequency (Hz) of the chosen cell.
+        """
+        edges = self.speed_edges
+        lo = np.floor((edges[:-1] / wavelength - self.freq_min) / self.freq_step).astype(np.intp) - 1
+        hi = np.floor((edges[1:] / wavelength - self.freq_min) / self.freq_step).astype(np.intp) + 1
+        width = int(max(1, (hi - lo).max() + 1))
+        cols = lo[:, None] + np.arange(width)[None, :]
+        inside = (cols <= hi[:, None]) & (cols >= 0) & (cols < self.n_freq)
+        cols_c = np.clip(cols, 0, self.n_freq - 1)
+        rows = np.arange(self.n_speed)[:, None]
+        counts = np.where(inside, self._count[rows, cols_c], 0)
+        with np.errstate(invalid='ignore', divide='ignore'):
+            means = np.where(counts > 0, self._sum[rows, cols_c] / np.maximum(counts, 1), -np.inf)
+        best = np.argmax(means, axis=1)
+        amp = means[np.arange(self.n_speed), best].astype(np.float64)
+        n = counts[np.arange(self.n_speed), best].astype(np.int64)
+        amp[~np.isfinite(amp)] = np.nan
+        centres = (edges[:-1] + edges[1:]) / 2
+        freqs = self.freq_min + (cols_c[np.arange(self.n_speed), best] + 0.5) * self.freq_step
+        return centres, amp, n, freqs.astype(np.float64)
 
     @property
     def windows(self) -> int:
