@@ -3,7 +3,8 @@
 All inputs are SYNTHETIC streams made here (sinusoids in white noise), with known answers:
 
 - cost: 78 channels (39 measured + 39 twin) at 2 kHz in 200-sample blocks, odometry at
-  50 Hz, polled every 0.25 s of data; CPU seconds (process time) per second of data;
+  50 Hz, an order-1 line on every vertical channel, four twin modes, polled every 0.25 s of
+  data; CPU seconds (process time) per second of data;
 - latency: the time from the onset of a signature to its first active finding, at a
   constant 20 km/h: an order-1 wheel line at 3.4 Hz (rolling radius 0.263 m) and a fixed
   40 Hz line at the axle boxes;
@@ -18,7 +19,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterator
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from railtwin.analysis.engine import Analyzer
@@ -31,6 +32,21 @@ BLOCK = 200
 T0 = 1_767_225_600_000_000_000
 R = 0.263
 POLL_S = 0.25
+
+
+class _Mode(NamedTuple):
+    frequency_hz: float
+    kind: str
+    label: str
+
+
+#: Modes like the suspended-monorail preset's (so the resonance detector runs, as in a node).
+MODES = (
+    _Mode(3.48, 'carbody_bounce', 'car-body bounce'),
+    _Mode(3.98, 'carbody_pitch', 'car-body pitch'),
+    _Mode(18.3, 'bogie_bounce', 'bogie bounce'),
+    _Mode(21.6, 'bogie_pitch', 'bogie pitch'),
+)
 TARGETS = {
     'cpu_per_realtime_s': 0.05,
     'latency_3_4_hz_s': 5.0,
@@ -107,7 +123,7 @@ def cost(seconds: float = 30.0) -> dict[str, Any]:
     """CPU seconds per second of data for 78 channels (39 measured + 39 twin)."""
     layout = load_layout()
     events = list(_stream(layout, seconds, speed_kmh=20.0, wheel_amp=0.3, sources=('measured', 'sim')))
-    an = Analyzer(rolling_radius=R)
+    an = Analyzer(rolling_radius=R, modes=MODES)
     started = time.process_time()
     _feed(an, events)
     cpu = time.process_time() - started

@@ -232,7 +232,16 @@ def dominant_all(amp: F32, df: float, lines: slice) -> tuple[F64, F64]:
 
 
 def find_peaks_all(amp: F32, df: float, lines: slice, *, snr: float, count: int) -> list[Peaks]:
-    """The ``count`` strongest peaks of every column of ``amp`` (nf, c) in ``lines``.
+    """The ``count`` strongest peaks of every column of ``amp`` (nf, c) in ``lines``."""
+    return dominant_and_peaks(amp, df, lines, snr=snr, count=count)[2]
+
+
+def dominant_and_peaks(
+    amp: F32, df: float, lines: slice, *, snr: float, count: int
+) -> tuple[F64, F64, list[Peaks]]:
+    """Dominant frequency and amplitude of every column, and its ``count`` strongest peaks.
+
+    One interpolation serves both (the cost of a window is mostly call overhead).
 
     A peak is the largest line within ``PROMINENCE_LINES`` lines on either side, exceeds
     ``snr`` times the band's median amplitude, and exceeds ``PROMINENCE`` times both lines
@@ -244,12 +253,14 @@ def find_peaks_all(amp: F32, df: float, lines: slice, *, snr: float, count: int)
     """
     seg = amp[lines]
     n_cols = amp.shape[1]
-    floors = np.median(seg, axis=0) if seg.shape[0] else np.zeros(n_cols)
-    empty = np.zeros(0)
-    d = PROMINENCE_LINES
-    if seg.shape[0] < 2 * d + 1:
-        return [Peaks(empty, empty, empty, np.full(0, f)) for f in floors]
     n = seg.shape[0]
+    start = lines.start or 0
+    d = PROMINENCE_LINES
+    if n < 2 * d + 1:
+        dom_f, dom_a = dominant_all(amp, df, lines)
+        empty = np.zeros(0)
+        return dom_f, dom_a, [Peaks(empty, empty, empty, empty) for _ in range(n_cols)]
+    floors = np.partition(seg, n // 2, axis=0)[n // 2]  # the (upper) median of the band
     inner = seg[d : n - d]
     is_max = np.ones(inner.shape, dtype=bool)
     for k in range(1, d + 1):  # the largest line within +-d lines
@@ -262,11 +273,16 @@ def find_peaks_all(amp: F32, df: float, lines: slice, *, snr: float, count: int)
     starts = np.searchsorted(cols, np.arange(n_cols))
     rank = np.arange(cols.size) - starts[cols]
     keep = rank < count
-    rows, cols = rows[keep] + d + (lines.start or 0), cols[keep]
-    freq, level = interpolate_peaks(amp, rows, cols, df)
+    rows, cols = rows[keep] + d + start, cols[keep]
+    dom_rows = start + np.argmax(seg, axis=0)
+    freq, level = interpolate_peaks(
+        amp, np.concatenate([dom_rows, rows]), np.concatenate([np.arange(n_cols), cols]), df
+    )
+    dom_f, dom_a = freq[:n_cols], level[:n_cols]
+    freq, level = freq[n_cols:], level[n_cols:]
     out = []
     for j in range(n_cols):
         sel = cols == j
         floor = float(floors[j])
         out.append(Peaks(freq[sel], level[sel], level[sel] / floor, np.full(int(sel.sum()), floor)))
-    return out
+    return dom_f, dom_a, out

@@ -25,7 +25,7 @@ from railtwin.analysis.spectra import (
     column_means,
     decimate_peaks,
     dominant_all,
-    find_peaks_all,
+    dominant_and_peaks,
     psd_from_segments,
     segment_fft,
 )
@@ -117,14 +117,14 @@ def analyse_window(
     rms = np.sqrt(column_means(xm * xm).astype(np.float64))
     lines = band_lines(freqs, band.f_low, band.f_high)
     df = float(freqs[1] - freqs[0])
-    dom_f, dom_a = dominant_all(amp, df, lines)
-    dom_f[~valid] = math.nan
-    dom_a[~valid] = math.nan
     if peak_count > 0:
-        all_peaks = find_peaks_all(amp, df, lines, snr=peak_snr, count=peak_count)
+        dom_f, dom_a, all_peaks = dominant_and_peaks(amp, df, lines, snr=peak_snr, count=peak_count)
         peaks = [p if ok else None for p, ok in zip(all_peaks, valid, strict=True)]
     else:  # a source the detectors do not look at
+        dom_f, dom_a = dominant_all(amp, df, lines)
         peaks = [None] * len(channels)
+    dom_f[~valid] = math.nan
+    dom_a[~valid] = math.nan
     return WindowResult(
         band=band,
         end_index=end_index,
