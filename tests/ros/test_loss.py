@@ -42,5 +42,5 @@ def test_losses_are_counted_exactly_from_the_sample_index(ros: RosRun) -> None:
     assert counts['next_index'] == total  # the last block arrived
     first = counts['next_index'] - counts['samples'] - counts['lost_samples']
     assert first == 0, 'received + lost must account for every published sample, from the first'
-    assert counts['repeats'] == 0
+    assert counts['repeated_blocks'] == 0
     assert counts['samples'] % 100 == 0

@@ -51,7 +51,7 @@ def test_every_block_arrives_in_order_with_the_recorded_stamps(
         assert counts['blocks'] == len(expected[topic]), topic
         assert counts['next_index'] == expected[topic][-1], topic
         assert counts['lost_samples'] == 0
-        assert counts['repeats'] == 0
+        assert counts['repeated_blocks'] == 0
         assert counts['stamp_errors'] == 0  # stamps = recorded first stamp + index / rate
 
 

@@ -199,7 +199,7 @@ def test_replay_loop_restarts_the_twin_cleanly(ros: RosRun) -> None:
     counts = last_json(ros.finish(monitor))['topics'][topic]  # type: ignore[index]
     assert counts['restarts'] >= 3
     assert counts['lost_samples'] == 0
-    assert counts['repeats'] == 0
+    assert counts['repeated_blocks'] == 0
 
 
 @pytest.mark.ros

@@ -29,6 +29,6 @@ def test_every_block_arrives_in_order_with_consistent_stamps(ros: RosRun, rate: 
     for counts in topics.values():
         assert counts['samples'] == samples
         assert counts['lost_samples'] == 0
-        assert counts['repeats'] == 0
+        assert counts['repeated_blocks'] == 0
         assert counts['stamp_errors'] == 0
         assert counts['next_index'] == samples

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import pytest
 from railtwin.bag import BagReader, Recorder, recover
-from railtwin.bag.recorder import SUMMARY_KEY, StreamCheck
+from railtwin.bag.recorder import SUMMARY_KEY
+from railtwin.continuity import StreamCheck
 from railtwin.errors import BagError
 from railtwin.topics import ACCEL_BLOCK_TYPE
 

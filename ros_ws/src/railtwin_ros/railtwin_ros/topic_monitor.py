@@ -85,7 +85,7 @@ class TopicMonitor(Node):
     def _on_block(self, topic: str, msg: AccelBlockMsg) -> None:
         n = len(msg.samples) // max(len(msg.channels), 1)
         idx = int(msg.first_sample_index)
-        self._tracker.observe(topic, idx, n)
+        self._tracker.add(topic, idx, n)
         stamp = time_ns(msg.header.stamp)
         first = self._first.setdefault(topic, (stamp, idx, float(msg.sample_rate)))
         expected = sample_stamp_ns(first[0], idx - first[1], first[2])

@@ -15,10 +15,9 @@ it is an interrupted recording: ``railtwin bag recover`` turns it into a valid b
 from __future__ import annotations
 
 import json
-import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import Self
@@ -26,96 +25,12 @@ from typing import Self
 from railtwin.bag.mcap_writer import CHUNK_SIZE, FLUSH_INTERVAL_S, McapBagWriter
 from railtwin.bag.peek import peek_block
 from railtwin.blocks import NS_PER_S
+from railtwin.continuity import StreamCheck
 from railtwin.errors import BagError
 from railtwin.topics import ACCEL_BLOCK_TYPE
 
-#: Gaps remembered per stream so that a late block can fill its gap (bounded memory).
-MAX_OPEN_GAPS = 1024
-
 #: custom_data key of the recorder summary.
 SUMMARY_KEY = 'railtwin.recorder_summary'
-
-
-@dataclass
-class StreamCheck:
-    """Continuity of one ``AccelBlock`` stream, from ``first_sample_index``.
-
-    A block that starts after the expected index opens a gap (lost samples); a block that
-    falls inside a remembered gap fills it (out of order, not lost); a block that starts
-    before the expected index otherwise is a repetition; index 0 after data is a restart.
-    """
-
-    expected: int | None = None
-    block_size: int = 0
-    blocks: int = 0
-    samples: int = 0
-    repeated_blocks: int = 0
-    out_of_order_blocks: int = 0
-    restarts: int = 0
-    malformed: int = 0
-    gaps: list[list[int]] = field(default_factory=list)
-    forgotten_lost_samples: int = 0
-    forgotten_lost_blocks: int = 0
-
-    def add(self, first: int, n: int) -> None:
-        """Account for a block of ``n`` samples starting at sample ``first``."""
-        self.blocks += 1
-        self.samples += n
-        self.block_size = n or self.block_size
-        end = first + n
-        if self.expected is None or first == self.expected:
-            self.expected = end
-        elif first > self.expected:
-            self._open_gap(self.expected, first)
-            self.expected = end
-        elif first == 0:
-            self.restarts += 1
-            self.expected = end
-        elif self._fill_gap(first, end):
-            self.out_of_order_blocks += 1
-        else:
-            self.repeated_blocks += 1
-
-    def _open_gap(self, start: int, end: int) -> None:
-        self.gaps.append([start, end])
-        if len(self.gaps) > MAX_OPEN_GAPS:
-            old = self.gaps.pop(0)
-            self.forgotten_lost_samples += old[1] - old[0]
-            self.forgotten_lost_blocks += self._blocks_in(old[1] - old[0])
-
-    def _fill_gap(self, start: int, end: int) -> bool:
-        for k, (g0, g1) in enumerate(self.gaps):
-            if start >= g0 and end <= g1:
-                pieces = [[g0, start], [end, g1]]
-                self.gaps[k : k + 1] = [p for p in pieces if p[1] > p[0]]
-                return True
-        return False
-
-    def _blocks_in(self, samples: int) -> int:
-        return math.ceil(samples / self.block_size) if self.block_size else 0
-
-    @property
-    def lost_samples(self) -> int:
-        """Samples of the stream that never arrived."""
-        return self.forgotten_lost_samples + sum(g1 - g0 for g0, g1 in self.gaps)
-
-    @property
-    def lost_blocks(self) -> int:
-        """Blocks that never arrived (gap length over the block size, rounded up)."""
-        return self.forgotten_lost_blocks + sum(self._blocks_in(g1 - g0) for g0, g1 in self.gaps)
-
-    def to_dict(self) -> dict[str, int]:
-        """The counters as plain data."""
-        return {
-            'blocks': self.blocks,
-            'samples': self.samples,
-            'lost_samples': self.lost_samples,
-            'lost_blocks': self.lost_blocks,
-            'repeated_blocks': self.repeated_blocks,
-            'out_of_order_blocks': self.out_of_order_blocks,
-            'restarts': self.restarts,
-            'malformed_blocks': self.malformed,
-        }
 
 
 @dataclass
