@@ -45,51 +45,73 @@ from rclpy.node import Node
 
 from railtwin_analysis.convert import detection_msg, row_msg, spectrum_msg
 
-_RO = {'read_only': True}
-
 
 def _band_specs(band: BandConfig) -> tuple[ParamSpec, ...]:
     n = band.name
     return (
-        ParamSpec(f'{n}.window', band.window_s, f'{n} band: analysed window length (s)', minimum=0.05, **_RO),
-        ParamSpec(f'{n}.segment', band.segment_s, f'{n} band: Welch segment length (s)', minimum=0.05, **_RO),
+        ParamSpec(
+            f'{n}.window',
+            band.window_s,
+            f'{n} band: analysed window length (s)',
+            minimum=0.05,
+            read_only=True,
+        ),
+        ParamSpec(
+            f'{n}.segment',
+            band.segment_s,
+            f'{n} band: Welch segment length (s)',
+            minimum=0.05,
+            read_only=True,
+        ),
         ParamSpec(
             f'{n}.overlap',
             band.overlap,
             f'{n} band: Welch segment overlap (0..<1)',
             minimum=0.0,
             maximum=0.95,
-            **_RO,
+            read_only=True,
         ),
         ParamSpec(
             f'{n}.update',
             band.update_s,
             f'{n} band: a spectrum every this much data (s)',
             minimum=0.05,
-            **_RO,
+            read_only=True,
         ),
     )
 
 
 SPECS = (
-    ParamSpec('sources', list(SOURCES), 'stream sources to analyse (measured, sim)', **_RO),
+    ParamSpec('sources', list(SOURCES), 'stream sources to analyse (measured, sim)', read_only=True),
     ParamSpec(
-        'preset', 'suspended_monorail', "twin preset for modes and rolling radius ('' for none)", **_RO
+        'preset',
+        'suspended_monorail',
+        "twin preset for modes and rolling radius ('' for none)",
+        read_only=True,
     ),
-    ParamSpec('set', [''], 'what-ifs of that preset as key=value', **_RO),
-    ParamSpec('window', 'hann', 'window function of the spectra (scipy.signal.get_window)', **_RO),
+    ParamSpec('set', [''], 'what-ifs of that preset as key=value', read_only=True),
+    ParamSpec('window', 'hann', 'window function of the spectra (scipy.signal.get_window)', read_only=True),
     *_band_specs(LOW_BAND),
     *_band_specs(HIGH_BAND),
     ParamSpec(
         'full_spectra', default=False, description='publish every spectral line, not the decimated view'
     ),
     ParamSpec(
-        'stale_timeout', 2.0, 'a stream silent this long is STALE (s of the node clock)', minimum=0.1, **_RO
+        'stale_timeout',
+        2.0,
+        'a stream silent this long is STALE (s of the node clock)',
+        minimum=0.1,
+        read_only=True,
     ),
     ParamSpec(
-        'poll_period', 0.25, 'wall time between analysis updates (s)', minimum=0.01, maximum=10.0, **_RO
+        'poll_period',
+        0.25,
+        'wall time between analysis updates (s)',
+        minimum=0.01,
+        maximum=10.0,
+        read_only=True,
     ),
-    ParamSpec('qos', 'reliable', 'QoS of the subscriptions', choices=STREAM_QOS, **_RO),
+    ParamSpec('qos', 'reliable', 'QoS of the subscriptions', choices=STREAM_QOS, read_only=True),
 )
 
 

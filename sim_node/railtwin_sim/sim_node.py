@@ -30,7 +30,7 @@ from railtwin.topics import DIAGNOSTICS_TOPIC, accel_topic, odom_topic
 from railtwin.twin import Twin, speed_profile
 from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_ros.convert import block_to_msg, odom_from_msg, odom_to_msg
-from railtwin_ros.diagnostics import Status, to_array
+from railtwin_ros.diagnostics import Level, Status, to_array
 from railtwin_ros.lifecycle import finish, run_node
 from railtwin_ros.params import ParamSpec, declare
 from railtwin_ros.qos import DIAGNOSTICS_QOS, STREAM_QOS, stream_qos
@@ -42,33 +42,55 @@ from rclpy.parameter import Parameter
 
 MODEL_PREFIX = 'model.'
 
-_RO = {'read_only': True}
 
 SPECS = (
-    ParamSpec('preset', 'suspended_monorail', 'vehicle preset (name or TOML path)', **_RO),
-    ParamSpec('set', [''], 'start-up what-ifs as key=value (preset keys)', **_RO),
-    ParamSpec('sample_rate', 2000.0, 'output sampling rate (Hz)', minimum=1.0, maximum=20000.0, **_RO),
+    ParamSpec('preset', 'suspended_monorail', 'vehicle preset (name or TOML path)', read_only=True),
+    ParamSpec('set', [''], 'start-up what-ifs as key=value (preset keys)', read_only=True),
     ParamSpec(
-        'block_size', 200, 'samples per published block (0.1 s at 2 kHz)', minimum=1, maximum=20000, **_RO
+        'sample_rate', 2000.0, 'output sampling rate (Hz)', minimum=1.0, maximum=20000.0, read_only=True
     ),
     ParamSpec(
-        'speed_source', 'odometry', 'speed from odometry or a profile', choices=('odometry', 'profile'), **_RO
+        'block_size',
+        200,
+        'samples per published block (0.1 s at 2 kHz)',
+        minimum=1,
+        maximum=20000,
+        read_only=True,
     ),
-    ParamSpec('odom_topic', '/measured/odom', 'odometry followed when speed_source is odometry', **_RO),
-    ParamSpec('profile', 'constant', 'speed profile kind', choices=('constant', 'ramp', 'steps'), **_RO),
-    ParamSpec('speed_kmh', 20.0, 'constant speed, or ramp start (km/h)', minimum=0.0, **_RO),
-    ParamSpec('end_speed_kmh', 30.0, 'ramp end speed (km/h)', minimum=0.0, **_RO),
-    ParamSpec('ramp_duration', 0.0, 'ramp length, or ramps between steps (s)', minimum=0.0, **_RO),
-    ParamSpec('steps_kmh', [10.0, 15.0, 20.0, 25.0, 30.0], 'speeds of the steps profile (km/h)', **_RO),
-    ParamSpec('step_duration', 20.0, 'length of each step (s)', minimum=0.0, **_RO),
+    ParamSpec(
+        'speed_source',
+        'odometry',
+        'speed from odometry or a profile',
+        choices=('odometry', 'profile'),
+        read_only=True,
+    ),
+    ParamSpec(
+        'odom_topic', '/measured/odom', 'odometry followed when speed_source is odometry', read_only=True
+    ),
+    ParamSpec(
+        'profile', 'constant', 'speed profile kind', choices=('constant', 'ramp', 'steps'), read_only=True
+    ),
+    ParamSpec('speed_kmh', 20.0, 'constant speed, or ramp start (km/h)', minimum=0.0, read_only=True),
+    ParamSpec('end_speed_kmh', 30.0, 'ramp end speed (km/h)', minimum=0.0, read_only=True),
+    ParamSpec('ramp_duration', 0.0, 'ramp length, or ramps between steps (s)', minimum=0.0, read_only=True),
+    ParamSpec(
+        'steps_kmh', [10.0, 15.0, 20.0, 25.0, 30.0], 'speeds of the steps profile (km/h)', read_only=True
+    ),
+    ParamSpec('step_duration', 20.0, 'length of each step (s)', minimum=0.0, read_only=True),
     ParamSpec('duration', 0.0, 'with a profile: stop after this much signal (s); 0 runs on', minimum=0.0),
     ParamSpec(
         'start_delay', 1.0, 'with a profile: wall time before the stream, for discovery (s)', minimum=0.0
     ),
-    ParamSpec('seed', 0, 'seed of the random parts (irregularity phases, sensor noise)', minimum=0, **_RO),
-    ParamSpec('qos', 'reliable', 'QoS of the published streams', choices=STREAM_QOS, **_RO),
-    ParamSpec('tick_period', 0.02, 'wall time between checks for due blocks (s)', minimum=0.001, **_RO),
-    ParamSpec('diagnostics_period', 1.0, 'wall time between /diagnostics messages (s)', minimum=0.1, **_RO),
+    ParamSpec(
+        'seed', 0, 'seed of the random parts (irregularity phases, sensor noise)', minimum=0, read_only=True
+    ),
+    ParamSpec('qos', 'reliable', 'QoS of the published streams', choices=STREAM_QOS, read_only=True),
+    ParamSpec(
+        'tick_period', 0.02, 'wall time between checks for due blocks (s)', minimum=0.001, read_only=True
+    ),
+    ParamSpec(
+        'diagnostics_period', 1.0, 'wall time between /diagnostics messages (s)', minimum=0.1, read_only=True
+    ),
 )
 
 
@@ -217,7 +239,7 @@ class SimNode(Node):
         self._window = (wall, cpu, index)
         signal_s = (index - index0) / self._clock_blocks.sample_rate if index >= index0 else 0.0
         rtf = signal_s / (wall - wall0) if wall > wall0 else 0.0
-        level = 'OK' if self._state == 'running' else 'WARN'
+        level: Level = 'OK' if self._state == 'running' else 'WARN'
         status = Status(
             level=level,
             name='sim_node: twin',

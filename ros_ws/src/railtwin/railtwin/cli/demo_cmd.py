@@ -140,7 +140,16 @@ def run(args: argparse.Namespace) -> int:
     _print_findings(sink.final_findings())
     print(f'\noffline analysis of the recording against the twin ({twin_bag}):', flush=True)
     code = railtwin_main(
-        ['analyze', str(bag), '--twin', args.preset, '--against', str(twin_bag), '--report', str(out / 'report')]
+        [
+            'analyze',
+            str(bag),
+            '--twin',
+            args.preset,
+            '--against',
+            str(twin_bag),
+            '--report',
+            str(out / 'report'),
+        ]
     )
     print(f'\nwritten: {twin_bag} (twin output), {out / "report" / "index.html"}, {out / "nodes.log"}')
     return code

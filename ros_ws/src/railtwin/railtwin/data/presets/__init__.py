@@ -1,0 +1,1 @@
+"""Vehicle presets as TOML data files."""
