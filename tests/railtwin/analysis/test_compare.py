@@ -47,10 +47,10 @@ def _with_twin(
         )
 
 
-def _rows(gain: float, drop: tuple[int, ...] = (), shift_ns: int = 0) -> list:
+def _rows(gain: float, drop: tuple[int, ...] = (), shift_ns: int = 0, *, odometry: bool = True) -> list:
     an = Analyzer(rolling_radius=R)
     line = LineSpec(0.3, wavelength=CIRC, locations={'bogie1/axle1': 1.0, 'floor/mid': 0.5})
-    events = run(40.0, ramp(10, 20, 40.0), [line], locations=('bogie1/axle1', 'floor/mid'))
+    events = run(40.0, ramp(10, 20, 40.0), [line], locations=('bogie1/axle1', 'floor/mid'), odometry=odometry)
     drive(an, _with_twin(events, gain, drop, shift_ns))
     return an.comparison.rows()
 
@@ -93,6 +93,31 @@ def test_a_twin_on_another_clock_is_compared_but_has_no_coherence() -> None:
         assert math.isnan(r.coherence)
         assert r.rms_ratio == pytest.approx(0.8, rel=0.05)
         assert r.amplitude_ratio == pytest.approx(0.8, rel=0.05)
+
+
+def test_without_odometry_all_windows_are_one_band_of_unknown_speed() -> None:
+    rows = [r for r in _rows(0.8, odometry=False) if r.channel == 33]
+    assert len(rows) == 1
+    (r,) = rows
+    assert math.isnan(r.speed_low)
+    assert math.isnan(r.speed_high)
+    assert r.rms_ratio == pytest.approx(0.8, rel=0.01)
+    assert r.coherence > 0.99
+
+
+def test_a_location_the_twin_never_streams_is_not_modelled() -> None:
+    an = Analyzer(rolling_radius=R)
+    line = LineSpec(0.3, wavelength=CIRC, locations={'bogie1/axle1': 1.0, 'floor/mid': 0.5})
+    events = run(30.0, ramp(10, 20, 30.0), [line], locations=('bogie1/axle1', 'floor/mid'))
+    twin_only_floor = (
+        ev
+        for ev in _with_twin(events, 0.8)
+        if not (ev.source == 'sim' and ev.block and ev.block.location != 'floor/mid')
+    )
+    drive(an, twin_only_floor)
+    rows = an.comparison.rows()
+    assert {r.modelled for r in rows if r.location == 'bogie1/axle1'} == {False}
+    assert {r.modelled for r in rows if r.location == 'floor/mid'} == {True}
 
 
 def test_coherence_from_segments_equals_scipy_coherence() -> None:

@@ -28,6 +28,8 @@ import numpy.typing as npt
 from railtwin.analysis.spectra import F64, dominant
 from railtwin.analysis.window import WindowResult
 
+#: Band index of the windows without a speed (no odometry).
+NO_SPEED_BAND = -1
 #: Unpaired windows waiting for their partner, per location (bounded).
 MAX_PENDING = 16
 #: Windows pair when their last samples carry the same stamp to within this (ns): well
@@ -43,9 +45,10 @@ class ComparisonRow:
         channel: Test-layout channel.
         location: Sensor location.
         axis: Vehicle axis.
-        speed_low: Lower edge of the speed band (m/s).
-        speed_high: Upper edge (m/s).
-        modelled: False when the twin does not model the channel (nothing is compared).
+        speed_low: Lower edge of the speed band (m/s); NaN for windows without odometry.
+        speed_high: Upper edge (m/s); NaN without odometry.
+        modelled: False when the twin does not model the channel (declared unavailable, or in
+            no twin stream): nothing is compared.
         measured_dominant_frequency: Hz.
         twin_dominant_frequency: Hz.
         frequency_difference: Twin - measured (Hz).
@@ -142,11 +145,10 @@ class Comparison:
     def add(self, source: str, location: str, res: WindowResult) -> None:
         """Add one analysed window of ``source`` (``measured`` or ``sim``)."""
         speed = res.speed.mean
-        if not math.isfinite(speed):
-            return
         # Bands centred on multiples of the width (5, 10, 15 km/h ...), so that test speeds
-        # at round values sit in the middle of a band, not on an edge.
-        band_index = math.floor(abs(speed) / self.speed_band + 0.5)
+        # at round values sit in the middle of a band, not on an edge; without odometry all
+        # windows go to one band of unknown speed.
+        band_index = math.floor(abs(speed) / self.speed_band + 0.5) if math.isfinite(speed) else NO_SPEED_BAND
         lines = slice(0, res.peak_lines.stop)
         for j, ch in enumerate(res.channels):
             if not res.valid[j]:
@@ -210,9 +212,14 @@ class Comparison:
         return out
 
     def _row(self, ch: int, entry: _Channel, band_index: int) -> ComparisonRow:
-        lo, hi = max(0.0, (band_index - 0.5) * self.speed_band), (band_index + 0.5) * self.speed_band
+        if band_index == NO_SPEED_BAND:
+            lo, hi = math.nan, math.nan
+        else:
+            lo, hi = max(0.0, (band_index - 0.5) * self.speed_band), (band_index + 0.5) * self.speed_band
+        # Not modelled: declared unavailable by the twin, or never in any twin stream.
+        modelled = not entry.unavailable_in_twin and any(src == 'sim' for (src, _, _) in entry.sums)
         meas = self._best(entry, 'measured', band_index)
-        twin = None if entry.unavailable_in_twin else self._best(entry, 'sim', band_index)
+        twin = self._best(entry, 'sim', band_index) if modelled else None
         m_f, m_a, m_rms, m_n, m_name = meas or (math.nan, math.nan, math.nan, 0, '')
         t_f, _, t_rms, t_n, _ = twin or (math.nan, math.nan, math.nan, 0, '')
         amp_ratio, coh = math.nan, math.nan
@@ -231,7 +238,7 @@ class Comparison:
             axis=entry.axis,
             speed_low=lo,
             speed_high=hi,
-            modelled=not entry.unavailable_in_twin,
+            modelled=modelled,
             measured_dominant_frequency=m_f,
             twin_dominant_frequency=t_f,
             frequency_difference=t_f - m_f,

@@ -244,6 +244,12 @@ def _fmt_speed(lo: float, hi: float) -> str:
     return f'{lo * KMH:.0f}-{hi * KMH:.0f}'
 
 
+def _fmt_band(lo: float, hi: float) -> str:
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return 'no odometry'
+    return f'{lo * KMH:.3g}-{hi * KMH:.3g}'
+
+
 def _print(
     args: argparse.Namespace, an: Analyzer, twin: _Twin, radius: float | None, spacings: dict[str, float]
 ) -> int:
@@ -332,7 +338,7 @@ def _print(
                     r.channel,
                     r.location,
                     r.axis,
-                    _fmt_speed(r.speed_low, r.speed_high),
+                    _fmt_band(r.speed_low, r.speed_high),
                     round(r.twin_dominant_frequency, 3),
                     round(r.measured_dominant_frequency, 3),
                     round(r.amplitude_ratio, 3),
