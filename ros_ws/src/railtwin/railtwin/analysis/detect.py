@@ -15,6 +15,8 @@ from railtwin.analysis.resonance import ResonanceDetector
 from railtwin.analysis.rootcause import RootCause, rank_root_cause
 from railtwin.analysis.status import Status
 
+#: Without new evidence a band is evaluated again only after this much data time (ns).
+_IDLE_EVAL_NS = 1_000_000_000
 #: Trackers kept per source; the oldest idle ones go first (bounded memory).
 MAX_TRACKERS = 256
 
@@ -81,8 +83,9 @@ class DetectorBank:
         """
         state = self._state.setdefault(source, _SourceState())
         n = store.total_written
-        if state.evaluated_n.get(band.name) == n and now_ns == state.evaluated_ns.get(band.name):
-            return []
+        last_ns = state.evaluated_ns.get(band.name)
+        if state.evaluated_n.get(band.name) == n and last_ns is not None and now_ns - last_ns < _IDLE_EVAL_NS:
+            return []  # nothing new: re-evaluate only as time passes (stale lines, clearing)
         state.evaluated_n[band.name] = n
         state.evaluated_ns[band.name] = now_ns
         records = store.records()

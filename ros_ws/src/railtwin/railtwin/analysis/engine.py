@@ -48,8 +48,8 @@ class AnalysisOutput:
 
     Attributes:
         stamp_ns: The poll's time (ns).
-        spectra: Spectra of the windows completed since the last poll (decimated unless
-            asked for in full).
+        spectra: For every channel and band, the spectrum of its newest window completed
+            since the last poll (decimated unless asked for in full).
         findings: Findings that changed since the last poll.
         comparison: The whole comparison table when it changed since it was last returned and
             ``compare_every_s`` has passed (or ``force_comparison``), else ().
