@@ -188,20 +188,27 @@ def frequency_error() -> dict[str, Any]:
     }
 
 
+#: Onsets of the latency runs (s): the onset phase against the update grid matters.
+ONSETS = (20.0, 20.1, 20.2, 20.33)
+
+
 def run_analysis_benchmark() -> dict[str, Any]:
-    """All figures of the analysis engine (JSON-able)."""
-    lat_low = latency('wheel_eccentricity')
-    lat_high = latency('fixed_band')
+    """All figures of the analysis engine (JSON-able); latencies are the worst over ONSETS."""
+    lows = [round(latency('wheel_eccentricity', onset_s=o), 2) for o in ONSETS]
+    highs = [round(latency('fixed_band', onset_s=o), 2) for o in ONSETS]
+    lat_low, lat_high = max(lows), max(highs)
     return {
         'input': 'synthetic sinusoids in white noise (bench/analysis.py)',
         'cost': cost(),
         'latency_3_4_hz_s': {
             'value': round(lat_low, 2),
+            'per_onset': lows,
             'target': TARGETS['latency_3_4_hz_s'],
             'signal': 'order-1 line 3.37 Hz at 20 km/h',
         },
         'latency_40_hz_s': {
             'value': round(lat_high, 2),
+            'per_onset': highs,
             'target': TARGETS['latency_40_hz_s'],
             'signal': '40 Hz at the axle boxes',
         },
