@@ -146,6 +146,7 @@ def test_text_output_lists_detections_and_table(tmp_path: Path, capsys: pytest.C
         (['analyze', '{meas}', '--rolling-radius', '-1'], 'rolling radius'),
         (['analyze', '{meas}', '--segment-s', '9'], 'segment_s=9.0'),
         (['analyze', '{meas}', '--overlap', '1'], 'overlap'),
+        (['analyze', '{meas}', '--max-harmonic', '0'], 'max_track_harmonic'),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(

@@ -73,6 +73,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar='FRACTION',
         help='relative systematic uncertainty of a wavelength (speed calibration, radius); default 0.01',
     )
+    p.add_argument(
+        '--max-harmonic',
+        type=int,
+        default=DetectorConfig().max_track_harmonic,
+        metavar='K',
+        help='highest harmonic k of a track spacing (lambda = spacing / k); default 3',
+    )
     low = LOW_BAND
     p.add_argument('--window', choices=WINDOW_TYPES, default='hann', help='window function of the spectra')
     p.add_argument(
@@ -173,7 +180,11 @@ def run(args: argparse.Namespace) -> int:  # noqa: C901  # the command's one flo
     config = AnalysisConfig(
         bands=(low, HIGH_BAND),
         window=args.window,
-        detector=replace(DetectorConfig(), wavelength_systematic=args.wavelength_uncertainty),
+        detector=replace(
+            DetectorConfig(),
+            wavelength_systematic=args.wavelength_uncertainty,
+            max_track_harmonic=args.max_harmonic,
+        ),
     )
     analyzer = Analyzer(config, layout, modes=twin.modes, rolling_radius=radius, track_spacings=spacings)
     with ExitStack() as stack:
