@@ -2,7 +2,14 @@
 
 Every detector gets a :class:`Context` (the evidence records of one source and band, the
 lines found in them) and proposes :class:`~railtwin.analysis.findings.Candidate` records;
-the :class:`~railtwin.analysis.engine.Analyzer` runs them and applies the hysteresis.
+the :class:`~railtwin.analysis.detect.DetectorBank` runs them and applies the hysteresis.
+
+Only *live* lines are explained (``Context.live_speed`` / ``live_fixed``): a line that is a
+by-product of another one is dropped first, namely a speed line made of a fixed line's
+records (a fixed band seen at speed steps), a fixed line made of a speed line's records (a
+speed line seen at steady speeds), a small scatter fragment beside a larger speed line, and,
+while seen at one speed only, a speed line in the P2 band at the axle boxes (reported as a
+fixed band until the speed changes).
 
 Support of a candidate (what the hysteresis compares with the thresholds):
 coverage x evidence, coverage 1 for a line seen at several speeds (v_max / v_min >=
