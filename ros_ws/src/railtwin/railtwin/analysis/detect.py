@@ -50,6 +50,7 @@ class DetectorBank:
         rolling_radius: float | None,
         axle_channels: frozenset[int],
         channel_places: Mapping[int, str],
+        trend_locations: frozenset[int] = frozenset(),
     ) -> None:
         self.cfg = cfg
         self.candidates = candidates
@@ -59,7 +60,7 @@ class DetectorBank:
             'wheel_eccentricity': WavelengthDetector(['wheel_eccentricity'], candidates, cfg),
             'wheel_polygon': WavelengthDetector(['wheel_polygon'], candidates, cfg),
             'periodic_track': WavelengthDetector(['periodic_track'], candidates, cfg),
-            'resonance': ResonanceDetector(cfg, modes, rolling_radius),
+            'resonance': ResonanceDetector(cfg, modes, rolling_radius, trend_locations),
             'fixed_band': FixedBandDetector(cfg, axle_channels),
         }
         self._state: dict[str, _SourceState] = {}

@@ -142,6 +142,11 @@ class Analyzer:
             rolling_radius=self.rolling_radius,
             axle_channels=self._axle_channels,
             channel_places=self._channel_places,
+            trend_locations=frozenset(
+                i
+                for loc, i in self._loc_index.items()
+                if self._channel_places_by_loc[loc] in {'axle box', 'bogie'}
+            ),
         )
 
     # -- input ---------------------------------------------------------------------------

@@ -11,7 +11,9 @@ of low speeds is not lost when the record history rolls over. With rho = f / f_m
   of a run brings the excitation onto the mode (seed 001: axle-box vibration strongest at
   the top speed, 400 km/h);
 - the gain at a location is the largest amplitude near the mode over the median amplitude
-  away from it; it must reach ``resonance_gain``;
+  away from it (for a one-sided line at an axle box or bogie frame, over the (2 pi f)^2
+  trend from below);
+  it must reach ``resonance_gain``;
 - the profile must peak near the mode: its largest value for 1 - far < rho < 1 + 2 far lies
   within ``near`` of rho = 1 (plus half a speed bin); a peak near two modes belongs to the
   closer one.
@@ -44,10 +46,17 @@ _SAME_MODE = 0.02
 class ResonanceDetector:
     """Excitation lines crossing a mode with amplification."""
 
-    def __init__(self, cfg: DetectorConfig, modes: Sequence[ModeLike], rolling_radius: float | None) -> None:
+    def __init__(
+        self,
+        cfg: DetectorConfig,
+        modes: Sequence[ModeLike],
+        rolling_radius: float | None,
+        trend_locations: frozenset[int] = frozenset(),
+    ) -> None:
         self.cfg = cfg
         self.modes = _distinct_modes(modes)
         self.rolling_radius = rolling_radius
+        self.trend_locations = trend_locations
 
     @property
     def enabled(self) -> bool:
@@ -69,7 +78,8 @@ class ResonanceDetector:
             for k, mode in enumerate(self.modes):
                 fm = float(mode.frequency_hz)
                 for loc, prof in profiles.items():
-                    got = self._gain(prof, line, fm) if prof is not None and fm > 0 else None
+                    trend = loc in self.trend_locations
+                    got = self._gain(prof, line, fm, trend) if prof is not None and fm > 0 else None
                     if got is None or got[0] < self.cfg.resonance_gain:
                         continue
                     hits.setdefault(k, []).append((loc, got))
@@ -135,8 +145,14 @@ class ResonanceDetector:
             key=f'resonance:{mode.kind}:{fm:.3g}', finding=finding, support=sup, match_value=line.wavelength
         )
 
-    def _gain(self, prof: LineProfile, line: Line, fm: float) -> _Gain | None:
-        """Gain of the profile at one mode, or None when the line does not peak there."""
+    def _gain(self, prof: LineProfile, line: Line, fm: float, f2_trend: bool) -> _Gain | None:
+        """Gain of the profile at one mode, or None when the line does not peak there.
+
+        At an axle box or a bogie frame a displacement excitation (out-of-round wheel, track
+        geometry) gives an acceleration growing as (2 pi f)^2 without any resonance (the
+        frame follows the wheel below its own modes); a line seen only below and at the mode
+        (one-sided) is judged there on its gain over that trend (``f2_trend``).
+        """
         cfg = self.cfg
         speeds, amp, counts, freqs = prof
         ok = np.isfinite(amp)
@@ -155,7 +171,10 @@ class ResonanceDetector:
         peak = int(np.argmax(np.where(local, amp, -np.inf)))
         if not near[peak]:
             return None
-        far = float(np.median(amp[below | above]))
+        if f2_trend and not above.any():
+            far = float(np.median(amp[below] * (freqs[peak] / freqs[below]) ** 2))
+        else:
+            far = float(np.median(amp[below | above]))
         if not far > 0:
             return None
         v_near = speeds[near]
