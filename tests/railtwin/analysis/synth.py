@@ -54,6 +54,8 @@ class LineSpec:
         resonance: (fm Hz, zeta) of a magnification, or None.
         start_s: The line is absent before this time (s).
         end_s: The line is absent from this time on (s).
+        growth: The amplitude grows as (f / 1 Hz)^growth (2: the acceleration of a
+            displacement excitation).
         axes: Axes carrying the line.
     """
 
@@ -64,6 +66,7 @@ class LineSpec:
     resonance: tuple[float, float] | None = None
     start_s: float = 0.0
     end_s: float = math.inf
+    growth: float = 0.0
     axes: tuple[str, ...] = ('z',)
 
 
@@ -148,7 +151,7 @@ def _line(line: LineSpec, t: np.ndarray, x: np.ndarray, v: np.ndarray) -> np.nda
         assert line.frequency is not None
         phase = 2 * math.pi * line.frequency * t
         freq = np.full_like(t, line.frequency)
-    amp = np.full_like(t, line.amplitude)
+    amp = line.amplitude * freq**line.growth
     if line.resonance is not None:
         fm, zeta = line.resonance
         r = freq / fm

@@ -187,3 +187,13 @@ def test_a_line_reaching_a_mode_at_the_top_speed_is_a_one_sided_resonance() -> N
     (crossed,) = [f for f in two_sided.bank.all_findings() if f.kind == 'resonance']
     assert 'crosses' in crossed.summary
     assert crossed.confidence > res[0].confidence
+
+
+def test_the_f2_growth_at_the_axle_boxes_is_no_resonance() -> None:
+    # Synthetic: an order-1 line whose acceleration grows as f^2 (2 mm-like eccentricity),
+    # only at the axle boxes, rising to a 3.0 Hz mode at the top speed: no amplification.
+    an = Analyzer(rolling_radius=R, modes=[BODY_MODE])
+    line = LineSpec(0.03, wavelength=CIRC, locations={'bogie1/axle1': 1.0, 'bogie1/axle2': 1.0}, growth=2.0)
+    out = drive(an, run(90.0, ramp(10, 18.5, 90.0), [line]))
+    assert 'wheel_eccentricity' in out.kinds()
+    assert 'resonance' not in out.kinds()
