@@ -44,7 +44,7 @@ sources="$(find -L ros_ws/src -type f ! -name '*.pyc' ! -path '*/__pycache__/*' 
 want="$(digest $sources "$venv/.railtwin-deps")"
 if [ "$(cat ros_ws/install/.railtwin-build 2>/dev/null || true)" != "$want" ]; then
   echo "setup: colcon build of ros_ws"
-  (cd ros_ws && colcon --log-base log build --event-handlers console_cohesion- summary+ \
+  (cd ros_ws && colcon --log-base log build --event-handlers console_cohesion- console_stderr- summary+ \
     --cmake-args -DPython3_EXECUTABLE="$venv/bin/python" -DBUILD_TESTING=OFF)
   echo "$want" >ros_ws/install/.railtwin-build
 fi

@@ -15,4 +15,4 @@ analysis_node:
       overlap: 0.5
       update: 0.25
     full_spectra: false
-    stale_timeout: 2.0
+    stale_timeout: 1.5

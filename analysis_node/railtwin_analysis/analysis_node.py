@@ -98,7 +98,7 @@ SPECS = (
     ),
     ParamSpec(
         'stale_timeout',
-        2.0,
+        1.5,
         'a stream silent this long is STALE (s of the node clock)',
         minimum=0.1,
         read_only=True,

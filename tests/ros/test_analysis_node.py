@@ -102,5 +102,5 @@ def test_a_stream_that_stops_turns_stale(ros: RosRun, client: Node) -> None:
     killed = time.monotonic()
     _spin_until(client, lambda: levels.get(name) == DiagnosticStatus.STALE, 5.0)
     assert levels.get(name) == DiagnosticStatus.STALE
-    assert time.monotonic() - killed <= 2.5  # 2 s timeout + one diagnostics period
+    assert time.monotonic() - killed <= 2.0  # 1.5 s of silence + one analysis update (0.25 s)
     assert levels.get('analysis_node: stream /measured/floor/mid') == DiagnosticStatus.OK

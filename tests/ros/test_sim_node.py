@@ -233,3 +233,15 @@ def test_a_paused_replay_pauses_the_twin(ros: RosRun, client: Node) -> None:
     spin(2.0)
     assert len(received) == at_pause
     assert received == list(range(0, 200 * len(received), 200))
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_sim_node_stops_cleanly_on_a_signal(ros: RosRun, sig: signal.Signals) -> None:
+    sim = ros.start('railtwin_sim', 'sim_node', speed_source='profile', start_delay=0.0)
+    time.sleep(4.0)  # running: past start-up and publishing
+    sim.send_signal(sig)
+    out, _ = sim.communicate(timeout=20)
+    text = out.decode(errors='replace')
+    assert sim.returncode == 0, text
+    assert 'Traceback' not in text
