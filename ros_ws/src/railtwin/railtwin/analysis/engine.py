@@ -435,6 +435,14 @@ class Analyzer:
             return None
         return got[0], got[1], views.channels
 
+    def all_findings(self) -> list[Finding]:
+        """Every finding raised so far, with its latest evidence and current state."""
+        return self.bank.all_findings()
+
+    def root_causes(self) -> dict[str, RootCause]:
+        """The current root cause per source."""
+        return self.bank.root_causes()
+
     def streams(self) -> list[tuple[str, str]]:
         """(source, location) of every stream seen."""
         return sorted(self._streams)

@@ -264,8 +264,8 @@ def _fmt_band(lo: float, hi: float) -> str:
 def _print(
     args: argparse.Namespace, an: Analyzer, twin: _Twin, radius: float | None, spacings: dict[str, float]
 ) -> int:
-    findings = sorted(an.bank.all_findings(), key=lambda f: (f.source, f.state != 'active', -f.confidence))
-    roots = an.bank.root_causes()
+    findings = sorted(an.all_findings(), key=lambda f: (f.source, f.state != 'active', -f.confidence))
+    roots = an.root_causes()
     rows = an.comparison.rows() if any(s == 'sim' for s, _ in an.streams()) else []
     quality = an.quality()
     if args.report:
