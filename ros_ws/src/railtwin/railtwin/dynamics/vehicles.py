@@ -126,14 +126,19 @@ def _static_wheel_load(dofs: list[Dof], n_wheels: int) -> float:
     return sum(d.inertia for d in dofs if d.axis == 'z') * G0 / n_wheels
 
 
-def build_suspended(preset: Preset) -> Model:
-    """Suspended monorail (seed 000): body and two bogies on solid-rubber driving tyres."""
-    dofs = _rigid_dofs(preset)
+def _tyred_bogies(
+    preset: Preset, dofs: list[Dof], wheel: str, sensor_text: str
+) -> tuple[tuple[Contact, ...], SensorMap]:
+    """Contacts of two bogies on four rubber tyres each (two axles, two sides), and their sensors.
+
+    The tyres are the primary suspension: each is a spring-damper from the bogie frame, above its
+    axle, to the running surface, carrying an equal share of the static load.
+    """
     k_t, c_t = preset.value('tyre.stiffness'), preset.value('tyre.damping')
-    load = _static_wheel_load(dofs, 8)
+    load = _static_wheel_load(dofs, len(BOGIES) * len(AXLES) * len(SIDES))
     contacts = tuple(
         Contact(
-            f'bogie{j}.wheel{k}{side}',
+            f'bogie{j}.{wheel}{k}{side}',
             body_point(f'bogie{j}', _axle_dx(preset, k)),
             GROUND,
             k_t,
@@ -146,10 +151,15 @@ def build_suspended(preset: Preset) -> Model:
         for k in AXLES
         for side in SIDES
     )
-    sensors = _sensors(
-        preset,
-        lambda j, k: body_point(f'bogie{j}', _axle_dx(preset, k)),
-        'bogie frame above the driving-wheel axle (the tyre is the primary suspension)',
+    sensors = _sensors(preset, lambda j, k: body_point(f'bogie{j}', _axle_dx(preset, k)), sensor_text)
+    return contacts, sensors
+
+
+def build_suspended(preset: Preset) -> Model:
+    """Suspended monorail (seed 000): body and two bogies on solid-rubber driving tyres."""
+    dofs = _rigid_dofs(preset)
+    contacts, sensors = _tyred_bogies(
+        preset, dofs, 'wheel', 'bogie frame above the driving-wheel axle (the tyre is the primary suspension)'
     )
     return _finish(
         preset,
@@ -178,28 +188,7 @@ def _checked_radius(preset: Preset, compression: float) -> float:
 def build_straddle(preset: Preset) -> Model:
     """Straddle monorail (seed 002): body and two bogies on running tyres, beam deflection input."""
     dofs = _rigid_dofs(preset)
-    k_t, c_t = preset.value('tyre.stiffness'), preset.value('tyre.damping')
-    load = _static_wheel_load(dofs, 8)
-    contacts = tuple(
-        Contact(
-            f'bogie{j}.tyre{k}{side}',
-            body_point(f'bogie{j}', _axle_dx(preset, k)),
-            GROUND,
-            k_t,
-            c_t,
-            _bogie_x(preset, j) + _axle_dx(preset, k),
-            0.0,
-            load,
-        )
-        for j in BOGIES
-        for k in AXLES
-        for side in SIDES
-    )
-    sensors = _sensors(
-        preset,
-        lambda j, k: body_point(f'bogie{j}', _axle_dx(preset, k)),
-        'bogie frame above the running-wheel axle',
-    )
+    contacts, sensors = _tyred_bogies(preset, dofs, 'tyre', 'bogie frame above the running-wheel axle')
     width, height = preset.value('beam.width'), preset.value('beam.height')
     beam = BeamSpan(
         span=preset.value('beam.span'),
@@ -208,7 +197,8 @@ def build_straddle(preset: Preset) -> Model:
         damping_ratio=preset.value('beam.damping_ratio'),
         n_modes=round(preset.value('beam.modes')),
     )
-    radius = _checked_radius(preset, load / k_t)
+    tyre = contacts[0]  # all tyres alike: the static compression of one
+    radius = _checked_radius(preset, tyre.static_load / tyre.stiffness)
     return _finish(
         preset, dofs, _secondary(preset), contacts, sensors=sensors, rolling_radius=radius, beam=beam
     )
