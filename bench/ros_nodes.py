@@ -97,7 +97,9 @@ def _sim_trial(ref: Path, rate: float) -> dict[str, Any]:
         'min_received': received,
         'lost_samples': s['lost_samples'],
         'topics': len(s['topics']),
-        'complete': len(s['topics']) == LOCATIONS and received >= expected - 400 and s['lost_samples'] == 0,
+        'complete': len(s['topics']) == LOCATIONS
+        and received >= expected - _tail(rate)
+        and s['lost_samples'] == 0,
     }
 
 

@@ -3,6 +3,8 @@
 # into it (editable), then a colcon build of ros_ws. Each step is skipped when its inputs
 # have not changed since it last succeeded, so a second run takes seconds.
 set -euo pipefail
+# Progress goes to stderr, so that commands run after the set-up (make bench) own stdout.
+exec 1>&2
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 venv="$root/.venv"
