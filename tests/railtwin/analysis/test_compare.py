@@ -86,13 +86,51 @@ def test_channels_the_twin_does_not_model_are_not_compared() -> None:
 
 
 def test_a_twin_on_another_clock_is_compared_but_has_no_coherence() -> None:
-    # 0.3 s off the hop grid: no window pairs up; per-band spectra and RMS still compare.
-    rows = [r for r in _rows(0.8, shift_ns=300_000_000) if r.channel == 33 and r.windows >= 5]
+    # 0.3 s and a fraction of a sample off the recording's sample grid: no window pairs up;
+    # per-band spectra and RMS still compare.
+    rows = [r for r in _rows(0.8, shift_ns=300_130_000) if r.channel == 33 and r.windows >= 5]
     assert rows
     for r in rows:
         assert math.isnan(r.coherence)
         assert r.rms_ratio == pytest.approx(0.8, rel=0.05)
         assert r.amplitude_ratio == pytest.approx(0.8, rel=0.05)
+
+
+def test_a_twin_that_joins_later_on_the_same_grid_pairs_its_windows() -> None:
+    # The twin starts its own stream (index 0) 7.3 s into the recording, on its sample grid, as
+    # sim_node does when it joins a replay late: windows are cut on absolute time, so they pair.
+    an = Analyzer(rolling_radius=R)
+    line = LineSpec(0.3, wavelength=CIRC, locations={'floor/mid': 1.0})
+    events = list(run(40.0, ramp(10, 20, 40.0), [line], locations=('floor/mid',)))
+    t0 = next(ev.block.stamp_ns for ev in events if ev.block is not None)
+    join = t0 + 7_300_000_000
+
+    def late(evs: list[Event]) -> Iterator[Event]:
+        for ev in _with_twin(iter(evs), 0.8):
+            b = ev.block
+            if ev.source != 'sim' or b is None:
+                yield ev
+            elif b.stamp_ns >= join:
+                shift = round((join - t0) * b.sample_rate / 1e9)
+                yield Event('sim', _reindexed(b, b.first_sample_index - shift), None)
+
+    drive(an, late(events))
+    rows = [r for r in an.comparison.rows() if r.channel == 33 and r.windows >= 5 and r.twin_windows >= 5]
+    assert rows
+    assert all(r.coherence > 0.99 for r in rows)
+
+
+def _reindexed(b: AccelBlock, first: int) -> AccelBlock:
+    return AccelBlock(
+        stamp_ns=b.stamp_ns,
+        location=b.location,
+        sample_rate=b.sample_rate,
+        first_sample_index=first,
+        channels=b.channels,
+        axes=b.axes,
+        samples=b.samples,
+        unavailable_channels=b.unavailable_channels,
+    )
 
 
 def test_without_odometry_all_windows_are_one_band_of_unknown_speed() -> None:

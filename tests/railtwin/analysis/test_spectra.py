@@ -107,3 +107,11 @@ def test_wiggles_on_a_sloping_skirt_are_not_peaks_but_a_line_on_it_is() -> None:
     peaks = find_peaks(amp[:, 0], 0.25, lines, snr=6.0, count=3)
     assert peaks.frequency.size == 1
     assert peaks.frequency[0] == pytest.approx(120 * 0.25, abs=0.25)
+
+
+def test_a_peak_on_a_slope_at_the_band_edge_is_not_extrapolated() -> None:
+    # A spectrum falling from DC: inside a band starting at line 5 the largest line is the first
+    # one, on the slope. Its frequency is that line, not a parabola vertex far outside the band.
+    amp = np.linspace(10.0, 1.0, 64).astype(np.float32) ** 3
+    f, _ = dominant(amp, 0.25, slice(5, 40))
+    assert f == pytest.approx(5 * 0.25)

@@ -53,13 +53,17 @@ def find_share(package: str, relpath: str, env: Mapping[str, str] | None = None)
     raise RailtwinError(msg)
 
 
-def _format_value(value: object) -> str:
+def _format_value(value: object, *, in_list: bool = False) -> str:
+    # ROS parses -p values as YAML: strings inside a list are single-quoted so that a ':' or
+    # ',' in them stays part of the string.
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, list | tuple):
-        return '[' + ','.join(_format_value(v) for v in value) + ']'
+        return '[' + ','.join(_format_value(v, in_list=True) for v in value) + ']'
     if isinstance(value, str):
-        return value or "''"
+        if in_list or not value:
+            return "'" + value.replace("'", "''") + "'"
+        return value
     return repr(value) if isinstance(value, float) else str(value)
 
 
@@ -124,8 +128,12 @@ def start(
 
 
 def stop(proc: subprocess.Popen[bytes], *, timeout: float = 5.0) -> int:
-    """Stop a node: SIGINT, then SIGTERM, then SIGKILL, each after ``timeout`` s; returns its code."""
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+    """Stop a node: SIGTERM, then SIGKILL after ``timeout`` s; returns its exit code.
+
+    SIGTERM, not SIGINT: a node still importing its modules ends silently on SIGTERM, where
+    SIGINT would print a KeyboardInterrupt traceback; a running node shuts down cleanly on both.
+    """
+    for sig in (signal.SIGTERM, signal.SIGKILL):
         if proc.poll() is not None:
             break
         try:

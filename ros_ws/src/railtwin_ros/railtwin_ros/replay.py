@@ -47,7 +47,7 @@ SPECS = (
     ParamSpec(
         'wait_for_subscribers',
         [''],
-        'after the delay, also wait until each of these topics has a subscriber',
+        'after the delay, also wait until each of these topics has a subscriber (/topic:N: N of them)',
         read_only=True,
     ),
     ParamSpec('wait_timeout', 30.0, 'longest wait for those subscribers (s); then play anyway', minimum=0.0),
@@ -64,6 +64,17 @@ def _remaps(items: list[str]) -> dict[str, str]:
             raise RailtwinError(msg)
         out[src] = dst
     return out
+
+
+def _wanted(item: str) -> tuple[str, int]:
+    """``/topic`` (one subscriber) or ``/topic:N`` (at least N subscribers)."""
+    topic, sep, count = item.partition(':')
+    if not sep:
+        return topic, 1
+    if not count.isdigit() or int(count) < 1:
+        msg = f'parameter wait_for_subscribers: {item!r} is not /topic or /topic:N with N >= 1'
+        raise RailtwinError(msg)
+    return topic, int(count)
 
 
 class ReplayNode(Node):
@@ -99,7 +110,7 @@ class ReplayNode(Node):
         self.add_on_set_parameters_callback(self._on_set)
         self.published = 0
         self._thread = threading.Thread(target=self._play, daemon=True)
-        self._wait_for = [t for t in p['wait_for_subscribers'] if t]
+        self._wait_for = [_wanted(t) for t in p['wait_for_subscribers'] if t]
         self._wait_until = time.monotonic() + float(p['delay']) + float(p['wait_timeout'])
         self._not_before = time.monotonic() + float(p['delay'])
         self._start_timer = self.create_timer(0.05, self._start)
@@ -112,7 +123,7 @@ class ReplayNode(Node):
         now = time.monotonic()
         if now < self._not_before:
             return
-        waiting = [t for t in self._wait_for if self.count_subscribers(t) == 0]
+        waiting = [t for t, n in self._wait_for if self.count_subscribers(t) < n]
         if waiting and now < self._wait_until:
             return
         if waiting:

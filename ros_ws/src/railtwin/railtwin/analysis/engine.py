@@ -215,10 +215,10 @@ class Analyzer:
             raise RailtwinError(msg)
         end = st.next_end.get(band.name)
         if end is None:
-            end = -(-(s.first_index + n) // hop) * hop
+            end = _aligned_end(s, s.first_index + n, hop)
         while end <= s.next_index:
             if end - n < s.run_start:  # the window would span a gap: skip to the first after it
-                after = -(-(s.run_start + n) // hop) * hop
+                after = _aligned_end(s, s.run_start + n, hop)
                 s.counters.gap_windows += min((after - end) // hop, n // hop)
                 end = after
                 continue
@@ -469,6 +469,20 @@ class Analyzer:
             'track_spacings_m': self.track_spacings,
             'modes': [{'frequency_hz': m.frequency_hz, 'kind': m.kind, 'label': m.label} for m in self.modes],
         }
+
+
+def _aligned_end(s: LocationStream, earliest: int, hop: int) -> int:
+    """The first window end at or after index ``earliest`` whose time is a multiple of the hop.
+
+    Windows end on a grid of absolute time (multiples of ``update_s`` since the epoch), not of
+    each stream's own index, so that two streams on one timeline (a recording and a twin that
+    joined it later, on its sample grid) cut the same windows and can be compared sample by
+    sample (coherence).
+    """
+    fs = s.sample_rate
+    hop_ns = round(hop * NS_PER_S / fs)
+    late_ns = -s.stamp_of(earliest) % hop_ns
+    return earliest + round(late_ns * fs / NS_PER_S)
 
 
 def _check_source(source: str) -> None:

@@ -153,7 +153,10 @@ def interpolate_peak(amp: F32, k: int, df: float) -> tuple[float, float]:
         return k * df, float(amp[k])
     a, b, c = np.log(np.maximum(amp[k - 1 : k + 2].astype(np.float64), _TINY))
     denom = a - 2.0 * b + c
-    if denom >= 0:  # not a maximum (flat or dip): keep the line
+    # Only a local maximum is interpolated: at the edge of a search band the line can sit on
+    # a slope (a neighbour outside the band is larger), where the parabola's vertex lies far
+    # outside the three lines and would give a meaningless frequency.
+    if denom >= 0 or a > b or c > b:
         return k * df, float(amp[k])
     p = 0.5 * (a - c) / denom
     return (k + p) * df, float(np.exp(b - 0.25 * (a - c) * p))
@@ -218,7 +221,7 @@ def interpolate_peaks(
     b = np.log(np.maximum(amp[r, cols].astype(np.float64), _TINY))
     c = np.log(np.maximum(amp[r + 1, cols].astype(np.float64), _TINY))
     denom = a - 2.0 * b + c
-    ok = inner & (denom < 0)
+    ok = inner & (denom < 0) & (b >= a) & (b >= c)  # local maxima only (see interpolate_peak)
     p = np.where(ok, 0.5 * (a - c) / np.where(ok, denom, -1.0), 0.0)
     freq = np.asarray((rows + p) * df, dtype=np.float64)
     level = np.where(ok, np.exp(b - 0.25 * (a - c) * p), amp[rows, cols].astype(np.float64))

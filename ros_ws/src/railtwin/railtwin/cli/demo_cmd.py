@@ -82,7 +82,9 @@ def run_config(bag: Path, twin_bag: Path, preset: str, rate: float, domain_id: i
                     'bag': str(bag),
                     'rate': rate,
                     'delay': 1.0,
-                    'wait_for_subscribers': ['/measured/odom', '/measured/floor/mid/accel'],
+                    # sim_node, analysis_node and run_status all follow the odometry: start
+                    # when the three are up, so that the twin runs the whole recording.
+                    'wait_for_subscribers': ['/measured/odom:3', '/measured/floor/mid/accel'],
                 },
             ),
             ends_run=True,
