@@ -96,11 +96,13 @@ def test_a_stream_that_stops_turns_stale(ros: RosRun, client: Node) -> None:
         wait_for_subscribers=['/measured/odom'],
     )
     name = 'analysis_node: stream /sim/floor/mid'
-    _spin_until(client, lambda: levels.get(name) == DiagnosticStatus.OK, 30.0)
+    measured = 'analysis_node: stream /measured/floor/mid'
+    _spin_until(client, lambda: levels.get(name) == levels.get(measured) == DiagnosticStatus.OK, 30.0)
     assert levels.get(name) == DiagnosticStatus.OK, levels
+    assert levels.get(measured) == DiagnosticStatus.OK, levels
     sim.send_signal(signal.SIGKILL)
     killed = time.monotonic()
     _spin_until(client, lambda: levels.get(name) == DiagnosticStatus.STALE, 5.0)
     assert levels.get(name) == DiagnosticStatus.STALE
     assert time.monotonic() - killed <= 2.0  # 1.5 s of silence + one analysis update (0.25 s)
-    assert levels.get('analysis_node: stream /measured/floor/mid') == DiagnosticStatus.OK
+    assert levels.get(measured) == DiagnosticStatus.OK  # the recording's stream is still fine
