@@ -25,7 +25,7 @@ line ``k_h`` has the frequency ``k_h v / (2 pi)``.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal, NamedTuple, Protocol, get_args
 
@@ -191,11 +191,21 @@ class TrackIrregularity:
         return Harmonics(k, amp)
 
 
+#: A track profile along x (m): height z (m) and slope dz/dx (1) at every point.
+ProfileFn = Callable[[FloatArray], tuple[FloatArray, FloatArray]]
+
+
 @dataclass(frozen=True, eq=False)
 class _ProfileEvaluator:
+    """Displacement and velocity inputs of a fixed track profile under every contact.
+
+    Serves the random irregularity and the periodic features alike: both are a height along
+    the track that each wheel meets at its own position; the velocity is slope times speed.
+    """
+
     matrix: FloatArray
     positions: FloatArray
-    profile: RandomProfile
+    profile: ProfileFn
 
     def basis(self, distance: FloatArray, speed: FloatArray) -> FloatArray:
         x = distance[None, :] + self.positions[:, None]
@@ -285,7 +295,7 @@ class PeriodicFeature:
     def evaluator(self, model: Model, sample_rate: float) -> Evaluator:  # noqa: ARG002  # rate-free
         """A fresh evaluator for the model."""
         unique, matrix = _unique_positions(model)
-        return _FeatureEvaluator(matrix, unique, self)
+        return _ProfileEvaluator(matrix, unique, self.profile)
 
     def harmonics(self, model: Model) -> Harmonics:
         """Fourier lines of the shape (FFT over one spacing, up to 512 lines above 1e-4 of the largest)."""
@@ -299,22 +309,6 @@ class PeriodicFeature:
         coef = spec[keep] * np.exp(-1j * k * self.offset)
         amp = coef[:, None] * np.exp(1j * np.outer(k, model.contact_x))
         return Harmonics(k, amp)
-
-
-@dataclass(frozen=True, eq=False)
-class _FeatureEvaluator:
-    matrix: FloatArray
-    positions: FloatArray
-    feature: PeriodicFeature
-
-    def basis(self, distance: FloatArray, speed: FloatArray) -> FloatArray:
-        x = distance[None, :] + self.positions[:, None]
-        z, slope = self.feature.profile(x)
-        return np.concatenate([z, slope * speed[None, :]])
-
-    def rebind(self, model: Model, distance: float) -> Evaluator:  # noqa: ARG002  # stateless
-        unique, matrix = _unique_positions(model)
-        return _FeatureEvaluator(matrix, unique, self.feature)
 
 
 @dataclass(frozen=True)
