@@ -181,13 +181,9 @@ class SimNode(Node):
     def _on_odom(self, msg: Odometry) -> None:
         if not self._odometry.add(odom_from_msg(msg)):
             self.get_logger().info(f'{self._odom_topic} went back in time: restarting the twin')
-            self._restart()
-
-    def _restart(self) -> None:
-        self._twin.restart()
-        self._clock_blocks.start(0)
-        self._clock_blocks.origin_ns = None
-        self._clock_blocks.restarts += 1
+            # The new first sample is kept: it is the origin of the new stream.
+            self._twin.restart()
+            self._clock_blocks.restart()
 
     def _origin(self, now_ns: int) -> int | None:
         if self._follow:

@@ -71,3 +71,12 @@ def test_odometry_going_back_clears_the_history() -> None:
     assert odo.add(OdomSample(ORIGIN, 0.0, 7.0)) is False
     assert odo.first_stamp_ns == ORIGIN
     np.testing.assert_allclose(odo.speeds(np.array([ORIGIN + 5], dtype=np.int64)), [7.0])
+
+
+def test_an_explicit_restart_waits_for_a_new_origin() -> None:
+    clock = BlockClock(2000.0, 100)
+    clock.start(ORIGIN)
+    clock.due(ORIGIN + 1_000_000_000)
+    clock.restart()
+    assert (clock.restarts, clock.next_index, clock.origin_ns) == (1, 0, None)
+    assert clock.due(ORIGIN + 5_000_000_000) == []

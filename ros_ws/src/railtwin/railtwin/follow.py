@@ -85,10 +85,14 @@ class BlockClock:
         back = self._last_now is not None and now_ns < self._last_now - self._block_ns()
         self._last_now = now_ns
         if back:
-            self.restarts += 1
-            self.origin_ns = None
-            self.next_index = 0
+            self.restart()
         return back
+
+    def restart(self) -> None:
+        """End the stream; the next one begins at index 0 once :meth:`start` gives its origin."""
+        self.restarts += 1
+        self.origin_ns = None
+        self.next_index = 0
 
     def due(self, now_ns: int) -> list[BlockSlot]:
         """The complete blocks not yet produced at ``now_ns``, oldest first (at most ``max_blocks``)."""
@@ -135,11 +139,6 @@ class OdometrySpeed:
     def first_stamp_ns(self) -> int | None:
         """Stamp of the oldest sample kept, or None before any."""
         return self._samples[0].stamp_ns if self._samples else None
-
-    @property
-    def latest(self) -> OdomSample | None:
-        """The newest sample, or None before any."""
-        return self._samples[-1] if self._samples else None
 
     def clear(self) -> None:
         """Forget everything (a new run)."""
