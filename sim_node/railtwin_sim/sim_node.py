@@ -31,6 +31,7 @@ from railtwin.twin import Twin, speed_profile
 from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_ros.convert import block_to_msg, odom_from_msg, odom_to_msg
 from railtwin_ros.diagnostics import Level, Status, to_array
+from railtwin_ros.gate import SubscriberGate
 from railtwin_ros.lifecycle import finish, run_node
 from railtwin_ros.params import ParamSpec, declare
 from railtwin_ros.qos import DIAGNOSTICS_QOS, STREAM_QOS, stream_qos
@@ -84,6 +85,21 @@ SPECS = (
     ParamSpec(
         'seed', 0, 'seed of the random parts (irregularity phases, sensor noise)', minimum=0, read_only=True
     ),
+    ParamSpec(
+        'min_subscribers',
+        0,
+        'start the stream (and, following, subscribe to the odometry) only when each accelerometer'
+        ' topic has this many matched subscribers, so that none misses its start; 0: no wait',
+        minimum=0,
+        read_only=True,
+    ),
+    ParamSpec(
+        'wait_timeout',
+        30.0,
+        'longest wait for min_subscribers (s); then start anyway',
+        minimum=0.0,
+        read_only=True,
+    ),
     ParamSpec('qos', 'reliable', 'QoS of the published streams', choices=STREAM_QOS, read_only=True),
     ParamSpec(
         'tick_period', 0.02, 'wall time between checks for due blocks (s)', minimum=0.001, read_only=True
@@ -134,15 +150,20 @@ class SimNode(Node):
         }
         self._odom_pub = self.create_publisher(Odometry, odom_topic('sim'), qos)
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
-        if self._follow:
-            self.create_subscription(Odometry, p['odom_topic'], self._on_odom, qos)
+        streams = {accel_topic('sim', loc): pub for loc, pub in self._pubs.items()}
+        # Following, the odometry subscription itself waits behind the gate: a replay that waits
+        # for its subscriber then starts only once the twin's own listeners are matched.
+        self._gate: SubscriberGate | None = SubscriberGate(
+            self, streams, int(p['min_subscribers']), float(p['wait_timeout'])
+        )
+        self._qos = qos
         self._odom_topic = p['odom_topic']
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(float(p['tick_period']), self._tick, clock=steady)
         self.create_timer(float(p['diagnostics_period']), self._publish_diagnostics, clock=steady)
         self._stats = {'blocks': 0, 'compute_s': 0.0}
         self._window = (time.monotonic(), time.process_time(), 0)
-        self._state = 'waiting for odometry' if self._follow else 'waiting for the clock'
+        self._state = 'waiting for subscribers' if p['min_subscribers'] else self._waiting_state()
         source = f'following {p["odom_topic"]}' if self._follow else f'{p["profile"]} profile'
         self.get_logger().info(
             f'twin {self._twin.preset.name}, {source}, blocks of {p["block_size"]} samples'
@@ -185,12 +206,28 @@ class SimNode(Node):
             self._twin.restart()
             self._clock_blocks.restart()
 
+    def _waiting_state(self) -> str:
+        return 'waiting for odometry' if self._follow else 'waiting for the clock'
+
+    def _gate_open(self) -> bool:
+        if self._gate is None:
+            return True
+        if not self._gate.is_open():
+            return False
+        self._gate = None
+        self._state = self._waiting_state()
+        if self._follow:
+            self.create_subscription(Odometry, self._odom_topic, self._on_odom, self._qos)
+        return True
+
     def _origin(self, now_ns: int) -> int | None:
         if self._follow:
             return self._odometry.first_stamp_ns
         return now_ns if time.monotonic() >= self._not_before else None
 
     def _tick(self) -> None:
+        if not self._gate_open():
+            return
         now = self.get_clock().now().nanoseconds
         if now <= 0:
             return  # use_sim_time and no /clock yet

@@ -34,7 +34,7 @@ def test_losses_are_counted_exactly_from_the_sample_index(ros: RosRun) -> None:
         duration=total / 2000,
         rate=10.0,
         qos='sensor_data',
-        start_delay=2.0,
+        min_subscribers=1,
     )
     ros.finish(source, timeout=60)
     counts = last_json(ros.finish(monitor))['topics'][TOPIC]  # type: ignore[index]

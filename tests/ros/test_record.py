@@ -23,7 +23,9 @@ SAMPLES = 4000  # 2 s at 2 kHz
 def test_recorded_bag_holds_every_block_in_order(ros: RosRun, tmp_path: Path) -> None:
     bag = tmp_path / 'rec'
     recorder = ros.start('railtwin_ros', 'record', output=str(bag))
-    source = ros.start('railtwin_ros', 'synthetic_source', duration=SAMPLES / 2000, rate=4.0, start_delay=2.0)
+    source = ros.start(
+        'railtwin_ros', 'synthetic_source', duration=SAMPLES / 2000, rate=4.0, min_subscribers=1
+    )
     ros.finish(source)
     time.sleep(1.0)  # the last blocks are in flight
     recorder.send_signal(signal.SIGINT)

@@ -42,9 +42,15 @@ def test_profile_run_publishes_13_continuous_streams_and_odometry(ros: RosRun, t
     bag = tmp_path / 'sim'
     recorder = _record(ros, bag, ['sim'])
     monitor = ros.start('railtwin_ros', 'topic_monitor', source='sim', expect_samples=4000, quiet=True)
-    time.sleep(1.5)
+    # The stream starts once the recorder and the monitor are matched on every topic.
     sim = ros.start(
-        'railtwin_sim', 'sim_node', speed_source='profile', speed_kmh=20.0, duration=2.0, start_delay=3.0
+        'railtwin_sim',
+        'sim_node',
+        speed_source='profile',
+        speed_kmh=20.0,
+        duration=2.0,
+        start_delay=0.0,
+        min_subscribers=2,
     )
     ros.finish(sim, timeout=60)
     summary = last_json(ros.finish(monitor))
@@ -73,7 +79,9 @@ def test_twin_follows_a_replay_in_lock_step_on_the_recorded_timeline(ros: RosRun
     bag = tmp_path / 'twin'
     offset = 130.0
     recorder = _record(ros, bag, ['sim'])
-    sim = ros.start('railtwin_sim', 'sim_node', use_sim_time=True, speed_source='odometry')
+    # The twin subscribes to the odometry (and so lets the replay start) once the recorder is
+    # matched on its topics: the recording holds the twin from its first block.
+    sim = ros.start('railtwin_sim', 'sim_node', use_sim_time=True, speed_source='odometry', min_subscribers=1)
     replay = ros.start(
         'railtwin_ros',
         'replay',
@@ -109,6 +117,44 @@ def test_twin_follows_a_replay_in_lock_step_on_the_recorded_timeline(ros: RosRun
     for o in s_odom[::10]:
         assert o.speed == pytest.approx(np.interp(o.stamp_ns, m_t, m_v), abs=1e-6)
     assert sim.poll() is None  # sim_node still running, waiting for the clock
+
+
+@pytest.mark.ros
+def test_the_twin_holds_its_stream_until_every_topic_has_a_subscriber(ros: RosRun) -> None:
+    sim = ros.start(
+        'railtwin_sim',
+        'sim_node',
+        speed_source='profile',
+        duration=1.0,
+        start_delay=0.0,
+        min_subscribers=1,
+    )
+    time.sleep(4.0)  # without the gate the stream would be 4 s along by now
+    assert sim.poll() is None
+    monitor = ros.start('railtwin_ros', 'topic_monitor', source='sim', expect_samples=2000, quiet=True)
+    summary = last_json(ros.finish(monitor))
+    ros.finish(sim)
+    assert len(summary['topics']) == 13  # type: ignore[arg-type]
+    for counts in summary['topics'].values():  # type: ignore[union-attr]
+        assert counts['samples'] == 2000  # from index 0: nothing was published before the match
+        assert counts['lost_samples'] == 0
+
+
+@pytest.mark.ros
+def test_the_twin_starts_anyway_when_its_subscribers_never_come(ros: RosRun) -> None:
+    sim = ros.start(
+        'railtwin_sim',
+        'sim_node',
+        speed_source='profile',
+        duration=0.5,
+        start_delay=0.0,
+        min_subscribers=3,
+        wait_timeout=1.0,
+    )
+    out = ros.finish(sim, timeout=30)
+    assert 'fewer than 3 subscriber(s) on /sim/' in out
+    assert 'starting anyway' in out
+    assert 'profile finished after 1000 samples' in out
 
 
 @pytest.fixture
@@ -147,7 +193,13 @@ def test_what_if_takes_effect_without_a_gap_and_bad_values_are_refused(ros: RosR
     )
     monitor = ros.start('railtwin_ros', 'topic_monitor', source='sim', timeout=2.0, quiet=True)
     sim = ros.start(
-        'railtwin_sim', 'sim_node', speed_source='profile', speed_kmh=20.0, duration=6.0, start_delay=3.0
+        'railtwin_sim',
+        'sim_node',
+        speed_source='profile',
+        speed_kmh=20.0,
+        duration=6.0,
+        start_delay=3.0,
+        min_subscribers=1,
     )
     ok, reason = _set(client, 'model.secondary.stiffness', 0.3e6)
     assert ok, reason

@@ -19,7 +19,7 @@ def test_every_block_arrives_in_order_with_consistent_stamps(ros: RosRun, rate: 
     duration = 2.0 if rate == 1.0 else 10.0
     samples = round(duration * 2000)
     monitor = ros.start('railtwin_ros', 'topic_monitor', source='sim', expect_samples=samples, quiet=True)
-    source = ros.start('railtwin_ros', 'synthetic_source', duration=duration, rate=rate, start_delay=1.5)
+    source = ros.start('railtwin_ros', 'synthetic_source', duration=duration, rate=rate, min_subscribers=1)
     ros.finish(source)
     summary = last_json(ros.finish(monitor))
     assert summary['silent_topics'] == []

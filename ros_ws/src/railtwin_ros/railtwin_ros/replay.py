@@ -123,13 +123,18 @@ class ReplayNode(Node):
         now = time.monotonic()
         if now < self._not_before:
             return
-        waiting = [t for t, n in self._wait_for if self.count_subscribers(t) < n]
+        waiting = [t for t, n in self._wait_for if self._subscribers(t) < n]
         if waiting and now < self._wait_until:
             return
         if waiting:
             self.get_logger().warning(f'no subscriber on {", ".join(waiting)}; playing anyway')
         self._start_timer.cancel()
         self._thread.start()
+
+    def _subscribers(self, topic: str) -> int:
+        # A played topic counts its DDS matches; any other topic its subscribers in the graph.
+        pub = self._pubs.get(topic)
+        return pub.get_subscription_count() if pub is not None else self.count_subscribers(topic)
 
     def _play(self) -> None:
         try:

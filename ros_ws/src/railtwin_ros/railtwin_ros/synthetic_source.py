@@ -21,6 +21,7 @@ from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from rclpy.node import Node
 
 from railtwin_ros.convert import block_to_msg, odom_to_msg
+from railtwin_ros.gate import SubscriberGate
 from railtwin_ros.lifecycle import finish, run_node
 from railtwin_ros.params import ParamSpec, declare
 from railtwin_ros.qos import STREAM_QOS, stream_qos
@@ -37,6 +38,14 @@ SPECS = (
     ParamSpec('duration', 0.0, 'stream length (s of signal); 0 publishes until stopped', minimum=0.0),
     ParamSpec('qos', 'reliable', 'QoS of the block topics', choices=STREAM_QOS, read_only=True),
     ParamSpec('start_delay', 0.5, 'wall time before the first block, for discovery (s)', minimum=0.0),
+    ParamSpec(
+        'min_subscribers',
+        0,
+        'after the delay, also wait until each block topic has this many matched subscribers; 0: no wait',
+        minimum=0,
+        read_only=True,
+    ),
+    ParamSpec('wait_timeout', 30.0, 'longest wait for min_subscribers (s); then start anyway', minimum=0.0),
 )
 
 
@@ -62,15 +71,22 @@ class SyntheticSource(Node):
             for loc in self._locations
         }
         self._odom = self.create_publisher(Odometry, odom_topic(p['source']), qos)
-        self._start_ns = time.time_ns()
+        streams = {accel_topic(p['source'], loc): pub for loc, pub in self._pubs.items()}
+        self._gate = SubscriberGate(self, streams, int(p['min_subscribers']), float(p['wait_timeout']))
+        self._not_before = time.monotonic() + float(p['start_delay'])
+        self._start_ns = 0
         self._index = 0
-        self._t0 = time.monotonic() + float(p['start_delay'])
+        self._t0: float | None = None
         self.create_timer(0.005, self._tick)
         self.get_logger().info(
             f'SYNTHETIC sine {self._freq} Hz on {len(self._pubs)} locations at {self._speedup}x real time'
         )
 
     def _tick(self) -> None:
+        if self._t0 is None:
+            if time.monotonic() < self._not_before or not self._gate.is_open():
+                return
+            self._t0, self._start_ns = time.monotonic(), time.time_ns()
         due = int((time.monotonic() - self._t0) * self._rate_hz * self._speedup)
         while self._index + self._block <= due:
             if self._total is not None and self._index >= self._total:

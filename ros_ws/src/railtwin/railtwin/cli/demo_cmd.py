@@ -67,7 +67,14 @@ def run_config(bag: Path, twin_bag: Path, preset: str, rate: float, domain_id: i
         ),
         SupervisedNode(
             'sim_node',
-            NodeSpec('railtwin_sim', 'sim_node', params={'preset': preset}, param_files=(sim_params,)),
+            NodeSpec(
+                'railtwin_sim',
+                'sim_node',
+                # The twin waits for analysis_node and the recorder on every stream before it
+                # follows the odometry, so the twin's bag and analysis hold its first block.
+                params={'preset': preset, 'min_subscribers': 2},
+                param_files=(sim_params,),
+            ),
         ),
         SupervisedNode(
             'record', NodeSpec('railtwin_ros', 'record', params={'output': str(twin_bag), 'sources': ['sim']})
