@@ -68,7 +68,10 @@ def test_replayed_reference_run_yields_the_eccentricity_finding(ros: RosRun, cli
     # The generator's line is v / (2 pi 0.263 m): order 1, wavelength about 1.65 m.
     assert best.order == pytest.approx(1.0, abs=0.05)
     assert best.wavelength == pytest.approx(1.652, rel=0.02)
-    assert best.speed_max - best.speed_min > 4.5 / 3.6  # seen at several speed steps, not at one
+    # The finding is republished as its evidence reaches new speeds: the last message spans the
+    # run's plateaus (10 to 30 km/h), not only the speeds where it was first seen.
+    assert best.speed_min * 3.6 < 11.0
+    assert best.speed_max * 3.6 > 29.5
     resonance = [d for d in detections if d.kind == Detection.KIND_RESONANCE and d.source == 'measured']
     assert any(d.mode_kind == 'carbody_bounce' for d in resonance), [d.summary for d in resonance]
     assert causes

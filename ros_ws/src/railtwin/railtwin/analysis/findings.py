@@ -8,6 +8,9 @@ turns the sequence of candidates into findings:
   already holds the minimum number of windows);
 - active -> cleared after ``clear_after`` consecutive evaluations below ``clear`` (a
   missing candidate counts as confidence 0);
+- an active finding is published again when it changes notably: its wavelength (or
+  frequency) by 2 %, its confidence by 0.1, or its evidence reaches 0.5 m/s further in speed
+  (a smaller widening is published once the last report is 5 s old);
 - a cleared finding can become active again later (a new finding).
 """
 
@@ -33,6 +36,11 @@ STATE_CODES: dict[FindingState, int] = {'active': 1, 'cleared': 2}
 #: A change of this relative size in frequency, or of this size in confidence, is reported.
 _REPORT_FREQ_CHANGE = 0.02
 _REPORT_CONF_CHANGE = 0.1
+#: Evidence reaching this much further in speed (m/s, 1.8 km/h) is reported at once; any smaller
+#: widening is reported once the last report is _REFRESH_NS old. The published finding then
+#: says over which speeds it holds, not only where it was first seen, at a bounded rate.
+_REPORT_SPEED_CHANGE = 0.5
+_REFRESH_NS = 5_000_000_000
 
 
 @dataclass(frozen=True)
@@ -137,6 +145,7 @@ class FindingTracker:
     below: int = 0
     latest: Finding | None = None
     reported: Finding | None = field(default=None)
+    reported_at_ns: int = 0
 
     def update(
         self, cand: Candidate | None, now_ns: int, *, activate: float, clear: float, clear_after: int
@@ -151,7 +160,7 @@ class FindingTracker:
             if cand is not None and conf >= activate:
                 self.active = True
                 self.below = 0
-                return self._report(replace(cand.finding, state='active'))
+                return self._report(replace(cand.finding, state='active'), now_ns)
             return None
         if conf < clear:
             self.below += 1
@@ -159,20 +168,23 @@ class FindingTracker:
                 self.active = False
                 self.below = 0
                 cleared = replace(self.latest, state='cleared', stamp_ns=now_ns, confidence=conf)
-                return self._report(cleared)
+                return self._report(cleared, now_ns)
             return None
         self.below = 0
         assert cand is not None  # conf >= clear > 0 implies a candidate
         current = replace(cand.finding, state='active')
-        if self._changed(current):
-            return self._report(current)
+        if self._changed(current, now_ns):
+            return self._report(current, now_ns)
         return None
 
-    def _changed(self, new: Finding) -> bool:
+    def _changed(self, new: Finding, now_ns: int) -> bool:
         old = self.reported
         if old is None or old.state != new.state:
             return True
         if abs(new.confidence - old.confidence) >= _REPORT_CONF_CHANGE:
+            return True
+        wider = max(old.speed_min - new.speed_min, new.speed_max - old.speed_max)
+        if wider >= _REPORT_SPEED_CHANGE or (wider > 0 and now_ns - self.reported_at_ns >= _REFRESH_NS):
             return True
         # A speed line's frequency moves with speed by nature: its identity is the wavelength.
         old_v, new_v = (
@@ -182,6 +194,7 @@ class FindingTracker:
         )
         return old_v > 0 and abs(new_v / old_v - 1) >= _REPORT_FREQ_CHANGE
 
-    def _report(self, finding: Finding) -> Finding:
+    def _report(self, finding: Finding, now_ns: int) -> Finding:
         self.reported = finding
+        self.reported_at_ns = now_ns
         return finding
