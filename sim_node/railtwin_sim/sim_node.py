@@ -153,7 +153,7 @@ class SimNode(Node):
         streams = {accel_topic('sim', loc): pub for loc, pub in self._pubs.items()}
         # Following, the odometry subscription itself waits behind the gate: a replay that waits
         # for its subscriber then starts only once the twin's own listeners are matched.
-        self._gate: SubscriberGate | None = SubscriberGate(
+        self._gate: SubscriberGate | None = SubscriberGate.on_publishers(
             self, streams, int(p['min_subscribers']), float(p['wait_timeout'])
         )
         self._qos = qos

@@ -152,7 +152,8 @@ def test_the_twin_starts_anyway_when_its_subscribers_never_come(ros: RosRun) -> 
         wait_timeout=1.0,
     )
     out = ros.finish(sim, timeout=30)
-    assert 'fewer than 3 subscriber(s) on /sim/' in out
+    assert 'too few subscribers on /sim/' in out
+    assert '(0 of 3)' in out
     assert 'starting anyway' in out
     assert 'profile finished after 1000 samples' in out
 

@@ -1,17 +1,17 @@
-"""Hold a stream back until its subscribers are matched, so that nobody misses its start.
+"""Hold a stream back until its subscribers are there, so that nobody misses its start.
 
 DDS discovery takes from milliseconds to seconds on a loaded machine; a fixed start delay is
 either too long or, now and then, too short, and a recorder that matches late loses the first
-blocks of the twin. A :class:`SubscriberGate` opens when every publisher it watches has at least
-the wanted number of matched subscriptions (``Publisher.get_subscription_count``, the DDS match
-itself, not the graph), or when its timeout runs out, with one warning naming the streams that
-are still short.
+blocks of the twin. A :class:`SubscriberGate` opens when every watched topic has the wanted
+number of subscribers, or when its timeout runs out, with one warning naming the topics that
+are still short. On a node's own publishers it counts the DDS matches themselves
+(``Publisher.get_subscription_count``), elsewhere the subscriptions in the ROS graph.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 
 from rclpy.node import Node
 from rclpy.publisher import Publisher
@@ -20,27 +20,36 @@ _NAMED = 3  # topics named in the warning; the rest are counted
 
 
 class SubscriberGate:
-    """Opens once every watched publisher has ``minimum`` matched subscribers, or at the timeout.
+    """Opens once every watched topic has its wanted number of subscribers, or at the timeout.
 
     Args:
-        node: The node that owns the publishers (for the warning).
-        publishers: The watched publishers by topic.
-        minimum: Matched subscriptions wanted on each; 0 opens at once.
-        timeout_s: Longest wait (wall time); then the gate opens anyway.
+        node: The node that waits (for the warning).
+        wanted: Subscribers wanted per topic; empty opens at once.
+        count: Subscribers a topic has now.
+        timeout_s: Longest wait (wall time from now); then the gate opens anyway.
     """
 
     def __init__(
-        self, node: Node, publishers: Mapping[str, Publisher], minimum: int, timeout_s: float
+        self, node: Node, wanted: Mapping[str, int], count: Callable[[str], int], timeout_s: float
     ) -> None:
         self._node = node
-        self._publishers = dict(publishers)
-        self._minimum = minimum
+        self._wanted = dict(wanted)
+        self._count = count
         self._deadline = time.monotonic() + timeout_s
-        self._open = minimum <= 0
+        self._open = not self._wanted
 
-    def short(self) -> list[str]:
-        """Watched topics with fewer matched subscribers than wanted."""
-        return [t for t, pub in self._publishers.items() if pub.get_subscription_count() < self._minimum]
+    @classmethod
+    def on_publishers(
+        cls, node: Node, publishers: Mapping[str, Publisher], minimum: int, timeout_s: float
+    ) -> SubscriberGate:
+        """A gate on a node's own publishers: ``minimum`` matched subscriptions on each (0: open)."""
+        wanted = dict.fromkeys(publishers, minimum) if minimum > 0 else {}
+        return cls(node, wanted, lambda topic: publishers[topic].get_subscription_count(), timeout_s)
+
+    def short(self) -> dict[str, int]:
+        """Watched topics with fewer subscribers than wanted, and how many they have."""
+        have = {topic: self._count(topic) for topic in self._wanted}
+        return {topic: n for topic, n in have.items() if n < self._wanted[topic]}
 
     def is_open(self) -> bool:
         """True once the subscribers are there or the wait has timed out (and stays True)."""
@@ -50,10 +59,9 @@ class SubscriberGate:
         if short and time.monotonic() < self._deadline:
             return False
         if short:
-            rest = len(short) - _NAMED
-            shown = ', '.join(short[:_NAMED]) + (f' and {rest} more' if rest > 0 else '')
-            self._node.get_logger().warning(
-                f'fewer than {self._minimum} subscriber(s) on {shown}; starting anyway'
-            )
+            named = [f'{t} ({n} of {self._wanted[t]})' for t, n in list(short.items())[:_NAMED]]
+            rest = len(short) - len(named)
+            shown = ', '.join(named) + (f' and {rest} more' if rest > 0 else '')
+            self._node.get_logger().warning(f'too few subscribers on {shown}; starting anyway')
         self._open = True
         return True

@@ -25,6 +25,7 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from railtwin_ros.convert import time_msg
+from railtwin_ros.gate import SubscriberGate
 from railtwin_ros.lifecycle import finish, run_node
 from railtwin_ros.msgtypes import message_class
 from railtwin_ros.params import ParamSpec, declare
@@ -110,8 +111,12 @@ class ReplayNode(Node):
         self.add_on_set_parameters_callback(self._on_set)
         self.published = 0
         self._thread = threading.Thread(target=self._play, daemon=True)
-        self._wait_for = [_wanted(t) for t in p['wait_for_subscribers'] if t]
-        self._wait_until = time.monotonic() + float(p['delay']) + float(p['wait_timeout'])
+        self._gate = SubscriberGate(
+            self,
+            dict(_wanted(t) for t in p['wait_for_subscribers'] if t),
+            self._subscribers,
+            float(p['delay']) + float(p['wait_timeout']),
+        )
         self._not_before = time.monotonic() + float(p['delay'])
         self._start_timer = self.create_timer(0.05, self._start)
         self.get_logger().info(
@@ -120,14 +125,8 @@ class ReplayNode(Node):
         )
 
     def _start(self) -> None:
-        now = time.monotonic()
-        if now < self._not_before:
+        if time.monotonic() < self._not_before or not self._gate.is_open():
             return
-        waiting = [t for t, n in self._wait_for if self._subscribers(t) < n]
-        if waiting and now < self._wait_until:
-            return
-        if waiting:
-            self.get_logger().warning(f'no subscriber on {", ".join(waiting)}; playing anyway')
         self._start_timer.cancel()
         self._thread.start()
 

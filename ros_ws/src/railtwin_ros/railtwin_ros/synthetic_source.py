@@ -72,7 +72,9 @@ class SyntheticSource(Node):
         }
         self._odom = self.create_publisher(Odometry, odom_topic(p['source']), qos)
         streams = {accel_topic(p['source'], loc): pub for loc, pub in self._pubs.items()}
-        self._gate = SubscriberGate(self, streams, int(p['min_subscribers']), float(p['wait_timeout']))
+        self._gate = SubscriberGate.on_publishers(
+            self, streams, int(p['min_subscribers']), float(p['wait_timeout'])
+        )
         self._not_before = time.monotonic() + float(p['start_delay'])
         self._start_ns = 0
         self._index = 0
