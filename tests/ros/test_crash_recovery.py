@@ -30,8 +30,10 @@ BAG = ROOT / 'bags' / 'suspended_monorail_reference'
 def test_a_bag_of_a_killed_recorder_is_recovered(ros: RosRun, tmp_path: Path) -> None:
     broken = tmp_path / 'broken'
     recorder = ros.start('railtwin_ros', 'record', output=str(broken))
-    ros.start('railtwin_ros', 'synthetic_source', rate=2.0, start_delay=2.0)  # runs until stopped
-    time.sleep(6.0)  # 2 s discovery, then about 8 s of signal at 2x, flushed every second
+    # Runs until stopped; starts once the recorder is matched on every topic, so that each
+    # stream in the bag begins at index 0.
+    ros.start('railtwin_ros', 'synthetic_source', rate=2.0, start_delay=0.0, min_subscribers=1)
+    time.sleep(6.0)  # discovery, then several seconds of signal at 2x, flushed every second
     recorder.send_signal(signal.SIGKILL)
     recorder.wait(timeout=10)
     assert not (broken / 'metadata.yaml').exists()  # the recording never closed

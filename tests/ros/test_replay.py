@@ -42,7 +42,15 @@ def test_every_block_arrives_in_order_with_the_recorded_stamps(
     expected = _expected(offset)
     topics = sorted(expected)
     monitor = ros.start('railtwin_ros', 'topic_monitor', topics=topics, timeout=3.0, quiet=True)
-    replay = ros.start('railtwin_ros', 'replay', bag=str(BAG), rate=rate, start_offset=offset, delay=1.5)
+    replay = ros.start(
+        'railtwin_ros',
+        'replay',
+        bag=str(BAG),
+        rate=rate,
+        start_offset=offset,
+        delay=0.5,
+        wait_for_subscribers=topics,  # the monitor matched on every topic: it sees the first block
+    )
     ros.finish(replay, timeout=60)
     summary = last_json(ros.finish(monitor))
     assert summary['silent_topics'] == []
