@@ -24,6 +24,22 @@ def _records(speeds: np.ndarray, freqs: np.ndarray, *, channel: int = 3) -> np.n
     return rows
 
 
+def _context(recs: np.ndarray, *, tolerance: float, rolling_radius: float | None) -> Context:
+    """The detectors' context of 20 s of records, lines found with 3 windows at least."""
+    kw = {'tolerance': tolerance, 'min_windows': 3, 'min_speed': 1.0}
+    return Context.build(
+        source='measured',
+        band='low',
+        now_ns=20 * 10**9,
+        records=recs,
+        speed_lines=find_lines(recs, 'speed', **kw),
+        fixed_lines=find_lines(recs, 'fixed', **kw),
+        min_windows=3,
+        rolling_radius=rolling_radius,
+        cfg=DetectorConfig(),
+    )
+
+
 def test_slope_of_f_over_v_gives_the_wavelength_and_its_error() -> None:
     rng = np.random.default_rng(0)
     v = np.linspace(2.8, 8.3, 200)
@@ -104,19 +120,7 @@ def test_a_scattered_fragment_beside_a_line_is_not_a_line_of_its_own() -> None:
     main6 = _records(v, v / 1.652, channel=6)
     ch9 = _records(v, np.where(np.arange(20) % 2 == 0, v / 1.652, v / 1.56), channel=9)
     recs = np.concatenate([main3, main6, ch9])
-    cfg = DetectorConfig()
-    kw = {'tolerance': 0.02, 'min_windows': 3, 'min_speed': 1.0}
-    ctx = Context.build(
-        source='measured',
-        band='low',
-        now_ns=20 * 10**9,
-        records=recs,
-        speed_lines=find_lines(recs, 'speed', **kw),
-        fixed_lines=find_lines(recs, 'fixed', **kw),
-        min_windows=3,
-        rolling_radius=0.263,
-        cfg=cfg,
-    )
+    ctx = _context(recs, tolerance=0.02, rolling_radius=0.263)
     assert sorted(round(s.wavelength, 3) for s in ctx.speed_lines) == [1.56, 1.652]
     assert [round(s.wavelength, 3) for s in ctx.live_speed] == [1.652]
 
@@ -128,17 +132,5 @@ def test_two_lines_seen_together_in_one_window_are_both_kept() -> None:
     a = _records(v, v / 0.40, channel=3)
     b = _records(v, v / 0.384, channel=3)
     recs = np.concatenate([a, b])
-    cfg = DetectorConfig()
-    kw = {'tolerance': 0.01, 'min_windows': 3, 'min_speed': 1.0}
-    ctx = Context.build(
-        source='measured',
-        band='low',
-        now_ns=20 * 10**9,
-        records=recs,
-        speed_lines=find_lines(recs, 'speed', **kw),
-        fixed_lines=find_lines(recs, 'fixed', **kw),
-        min_windows=3,
-        rolling_radius=None,
-        cfg=cfg,
-    )
+    ctx = _context(recs, tolerance=0.01, rolling_radius=None)
     assert len(ctx.live_speed) == 2
