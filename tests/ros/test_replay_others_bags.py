@@ -162,8 +162,7 @@ def test_what_cannot_be_replayed_is_one_error_line(case: str, ros: RosRun) -> No
     name, params, expect = REFUSED[case]
     bag = BAGS / name if name else _lfs_pointer()
     replay = ros.start('railtwin_ros', 'replay', bag=str(bag), delay=0.0, **params)
-    out, _ = replay.communicate(timeout=60)
-    text = out.decode(errors='replace')
+    text = ros.wait(replay, timeout=60)
     assert replay.returncode == 2, text
     assert 'Traceback' not in text, text
     errors = [line for line in text.splitlines() if 'error' in line.lower()]

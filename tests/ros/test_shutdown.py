@@ -35,10 +35,10 @@ def _wait_for_blocks(client: Node, topic: str, count: int, timeout: float = 180.
     )
 
 
-def _stop(proc: subprocess.Popen[bytes], sig: signal.Signals) -> tuple[int, str]:
+def _stop(ros: RosRun, proc: subprocess.Popen[bytes], sig: signal.Signals) -> tuple[int, str]:
     proc.send_signal(sig)
-    out, _ = proc.communicate(timeout=60)
-    return proc.returncode, out.decode(errors='replace')
+    text = ros.wait(proc, timeout=60)
+    return proc.returncode, text
 
 
 @pytest.mark.ros
@@ -67,7 +67,7 @@ def test_every_node_ends_cleanly_when_signalled_while_busy(
     _wait_for_blocks(client, '/sim/floor/mid/accel', 50)  # the twin is publishing: every node is busy
     for name in ('analysis_node', 'record', 'topic_monitor', 'sim_node', 'replay'):
         assert nodes[name].poll() is None, f'{name} ended before it was signalled'
-        code, text = _stop(nodes[name], sig)
+        code, text = _stop(ros, nodes[name], sig)
         assert code == 0, f'{name}: exit {code}\n{text}'
         assert 'Traceback' not in text, f'{name}:\n{text}'
     with BagReader(tmp_path / 'rec') as bag:  # the recorder closed its bag on the signal

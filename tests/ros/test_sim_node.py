@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 import signal
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -30,15 +29,6 @@ from tests.ros.conftest import spin_until, start_replay
 from tests.ros.recording import wait_recorded
 
 BAG = ROOT / 'bags' / 'suspended_monorail_reference'
-
-
-def _wait_for_line(proc: subprocess.Popen[bytes], text: str) -> None:
-    """Read the node's output until a line holds ``text`` (the node ending first fails)."""
-    assert proc.stdout is not None
-    for raw in iter(proc.stdout.readline, b''):
-        if text in raw.decode(errors='replace'):
-            return
-    pytest.fail(f'the node ended without printing {text!r}')
 
 
 def _record(ros: RosRun, out: Path, sources: list[str]) -> object:
@@ -167,7 +157,7 @@ def test_the_twin_holds_its_stream_until_every_topic_has_a_subscriber(ros: RosRu
         start_delay=0.0,
         min_subscribers=1,
     )
-    _wait_for_line(sim, 'twin suspended_monorail')  # set up: without the gate it would publish now
+    ros.wait_for_line(sim, 'twin suspended_monorail')  # set up: without the gate it would publish now
     assert sim.poll() is None
     monitor = ros.start('railtwin_ros', 'topic_monitor', source='sim', expect_samples=2000, quiet=True)
     summary = last_json(ros.finish(monitor))
@@ -295,8 +285,7 @@ def test_run_time_values_are_validated_as_at_start_up(ros: RosRun, client: Node)
 @pytest.mark.ros
 def test_unknown_preset_is_one_line_and_exit_2(ros: RosRun) -> None:
     proc = ros.start('railtwin_sim', 'sim_node', preset='no_such_vehicle')
-    out, _ = proc.communicate(timeout=30)
-    text = out.decode()
+    text = ros.wait(proc, timeout=30)
     assert proc.returncode == 2
     assert 'Traceback' not in text
     assert 'no_such_vehicle' in text
@@ -390,8 +379,7 @@ def test_sim_node_stops_cleanly_on_a_signal(ros: RosRun, sig: signal.Signals) ->
         ros.start('railtwin_ros', 'topic_monitor', topics=['/sim/floor/mid/accel'], expect_samples=200)
     )
     sim.send_signal(sig)
-    out, _ = sim.communicate(timeout=20)
-    text = out.decode(errors='replace')
+    text = ros.wait(sim, timeout=20)
     assert sim.returncode == 0, text
     assert 'Traceback' not in text
 

@@ -25,20 +25,10 @@ SOAK_S = 150.0
 WARM_UP_LOOPS = 3
 #: Wall time between checks of memory and of the flow (s).
 CHECK_S = 5.0
-#: Intervals that cover one loop of the 149 s reference run at 10x.
-LOOP_CHECKS = 3
 
 
 @pytest.mark.ros
 @pytest.mark.timeout(400)
-@pytest.mark.xfail(
-    strict=False,
-    reason=(
-        'known defect, issue 13: after about seven loops of the replay at 10x analysis_node '
-        'publishes no spectrum for 15 s and more while the twin runs on (fresh clone on an idle '
-        'machine and here, 2026-12-15; not diagnosed)'
-    ),
-)
 def test_resident_memory_of_every_node_stays_flat(ros: RosRun, client: Node, tmp_path: Path) -> None:
     counts = {'twin_blocks': 0, 'spectra': 0, 'loops': 0}
     last_clock = [0]
@@ -80,21 +70,18 @@ def test_resident_memory_of_every_node_stays_flat(ros: RosRun, client: Node, tmp
     end = dict(start)
     recording = next((tmp_path / 'soak').glob('*.mcap'))
     sizes = [recording.stat().st_size]
-    spectra_seen = [counts['spectra']]
     for _ in range(round(SOAK_S / CHECK_S)):
         before = dict(counts)
         spin_for(client, CHECK_S)
         for name, p in procs.items():
             assert p.poll() is None, f'{name} died during the soak'
             end[name] = max(end[name], psutil.Process(p.pid).memory_info().rss)
-        # The pipeline flows: the twin publishes in every interval, the recording grows, and the
-        # analysis publishes spectra in every pass of the run (3 intervals, 15 s, cover one
-        # 14.9 s loop at 10x). A single 5 s interval without a spectrum was seen twice on a
-        # loaded machine (not diagnosed, issue 13); a stalled analysis fails this check.
+        # The pipeline flows: the twin and the analysis publish in every interval (a spectrum
+        # per band every 0.25 s and 1 s of data, 0.1 s of wall time at 10x), and the recording
+        # grows. A node blocked on its own output (as
+        # analysis_node was when the tests piped it and never read) fails here.
         assert counts['twin_blocks'] > before['twin_blocks'], counts
-        spectra_seen.append(counts['spectra'])
-        if len(spectra_seen) > LOOP_CHECKS:
-            assert spectra_seen[-1] > spectra_seen[-1 - LOOP_CHECKS], (counts, spectra_seen)
+        assert counts['spectra'] > before['spectra'], counts
         sizes.append(recording.stat().st_size)
     assert sizes[-1] > sizes[0]
     assert counts['loops'] - loops_at_start >= 3  # 150 s at 10x: about ten passes of the 149 s run

@@ -50,5 +50,5 @@ def test_a_replay_skips_an_hour_long_gap_and_the_twin_restarts_across_it(ros: Ro
     assert counts['lost_samples'] == 0
     assert counts['blocks'] <= 2 * BLOCKS + 2  # nothing of the gap simulated
     sim.terminate()
-    out = sim.communicate(timeout=60)[0].decode(errors='replace')
+    out = ros.wait(sim, timeout=60)
     assert 'jumped 3600.' in out
