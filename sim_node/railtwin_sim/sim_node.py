@@ -33,6 +33,7 @@ from railtwin.layout import load_layout
 from railtwin.topics import CALIBRATION_TOPIC, DIAGNOSTICS_TOPIC, accel_topic, odom_topic
 from railtwin.twin import Twin, speed_profile
 from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
+from railtwin_ros.backpressure import publish_held, wait_delivered
 from railtwin_ros.convert import block_to_msg, odom_from_msg, odom_to_msg
 from railtwin_ros.diagnostics import Level, Status, to_array
 from railtwin_ros.gate import SubscriberGate
@@ -304,6 +305,7 @@ class SimNode(Node):
         for slot in self._clock_blocks.due(horizon):
             if self._end_index is not None and slot.first_index >= self._end_index:
                 self.get_logger().info(f'profile finished after {slot.first_index} samples')
+                wait_delivered(self, [*self._pubs.values(), self._odom_pub])
                 finish(self)
                 return
             self._publish(slot)
@@ -317,8 +319,8 @@ class SimNode(Node):
             speeds = np.asarray(self._profile.speed_at(slot.times_s), dtype=np.float64)
         out = self._twin.step(slot, speeds)
         for loc, block in out.blocks.items():
-            self._pubs[loc].publish(block_to_msg(block))
-        self._odom_pub.publish(odom_to_msg(out.odom))
+            publish_held(self, self._pubs[loc], block_to_msg(block))
+        publish_held(self, self._odom_pub, odom_to_msg(out.odom))
         self._stats['blocks'] += 1
 
     # -- monitoring ---------------------------------------------------------------

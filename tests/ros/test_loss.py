@@ -1,4 +1,5 @@
-"""Induced message loss (best-effort QoS and a slow subscriber) is counted exactly.
+"""Induced message loss (best-effort QoS and a slow subscriber) is counted exactly; with the
+reliable profile (KEEP_ALL) a stalled subscriber holds the publisher and loses nothing.
 
 The SYNTHETIC source publishes a known number of samples; the monitor is made slow for the
 first part of the stream, so best-effort delivery drops blocks, then keeps up so that the final
@@ -44,3 +45,39 @@ def test_losses_are_counted_exactly_from_the_sample_index(ros: RosRun) -> None:
     assert first == 0, 'received + lost must account for every published sample, from the first'
     assert counts['repeated_blocks'] == 0
     assert counts['samples'] % 100 == 0
+
+
+@pytest.mark.ros
+def test_a_stalled_reliable_subscriber_holds_the_publisher_and_loses_nothing(ros: RosRun) -> None:
+    # 20,000 blocks of 10 samples published as fast as the source can (rate 1000x), to a monitor
+    # that takes nothing for 9 s at first: far more than the 5000 messages each KEEP_ALL endpoint
+    # holds (qos.KEEP_ALL_SAMPLES), so the source must wait for it, and nothing may be lost.
+    blocks, size = 20_000, 10
+    monitor = ros.start(
+        'railtwin_ros',
+        'topic_monitor',
+        topics=[TOPIC],
+        qos='reliable',
+        slow_ms=3000.0,
+        slow_until=3 * size,
+        timeout=5.0,
+        quiet=True,
+    )
+    source = ros.start(
+        'railtwin_ros',
+        'synthetic_source',
+        locations=['floor/mid'],
+        block_size=size,
+        duration=blocks * size / 2000,
+        rate=1000.0,
+        qos='reliable',
+        min_subscribers=1,
+    )
+    text = ros.finish(source, timeout=120)
+    assert 'held by a reliable subscriber that is behind (back-pressure)' in text
+    assert 'dropped' not in text
+    counts = last_json(ros.finish(monitor, timeout=120))['topics'][TOPIC]
+    assert counts['lost_samples'] == 0
+    assert counts['samples'] == blocks * size
+    assert counts['next_index'] == blocks * size
+    assert counts['repeated_blocks'] == 0

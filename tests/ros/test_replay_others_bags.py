@@ -20,8 +20,8 @@ from pathlib import Path
 import pytest
 from railtwin.bag import BagReader
 from railtwin_ros.msgtypes import message_class
+from railtwin_ros.qos import stream_qos
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from tests.conftest import RosRun
 from tests.railtwin.bag.test_others_bags import TESTDATA
@@ -47,11 +47,7 @@ PLAYABLE = {
     ),
     'mcap_test_bag_for_seek': (1.0, {'topic1'}),  # an early rosbag2 type name: test_msgs/BasicTypes
 }
-RECEIVE_QOS = QoSProfile(
-    reliability=ReliabilityPolicy.RELIABLE,
-    history=HistoryPolicy.KEEP_ALL,
-    durability=DurabilityPolicy.VOLATILE,
-)
+RECEIVE_QOS = stream_qos('reliable')  # what railtwin's own consumers use: KEEP_ALL
 
 
 def _same_payload(received: bytes, held: bytes) -> bool:
@@ -74,23 +70,8 @@ def _held(bag: Path) -> tuple[dict[str, str], dict[str, list[tuple[int, bytes]]]
     return types, held
 
 
-#: Known loss, found by this test: the replay publishes all 6074 messages of the wbag bags, due at
-#: once (recorded within 411 ns), but a subscriber receives 20-95 % of them: ~750 messages per
-#: topic in a burst overflow the reliable KEEP_LAST 200 history of the replay's publishers (qos.py)
-#: before they are acknowledged. A QoS question (KEEP_ALL with back-pressure?), not scheduling.
-#: Not strict: how much of the burst survives depends on how fast the subscriber takes it, so
-#: a fast machine may receive everything (reported as XPASS).
-BURST_LOSS = pytest.mark.xfail(
-    strict=False, reason='a burst of ~750 messages per topic overflows the KEEP_LAST 200 publisher history'
-)
-
-
-def _cases() -> list[object]:
-    return [pytest.param(n, marks=BURST_LOSS) if 'wbag' in n else n for n in sorted(PLAYABLE)]
-
-
 @pytest.mark.ros
-@pytest.mark.parametrize('name', _cases())
+@pytest.mark.parametrize('name', sorted(PLAYABLE))
 def test_a_subscriber_receives_what_the_bag_holds(name: str, ros: RosRun, client: Node) -> None:
     bag = BAGS / name
     rate, topics = PLAYABLE[name]

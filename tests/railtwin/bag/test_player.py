@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import threading
 import time
 from collections.abc import Callable
@@ -121,6 +122,25 @@ def test_pause_freezes_bag_time_and_resume_continues(bag: Path) -> None:
     paused = [e.stamp_ns for e in events if e.kind == 'clock' and 1000.6 < e.deadline < 1003.5]
     assert len(paused) >= 25  # the clock keeps ticking while paused ...
     assert set(paused) == {T0 + 550_000_000}  # ... at the frozen bag time
+
+
+def test_a_held_publish_shifts_the_schedule_instead_of_a_burst(bag: Path) -> None:
+    # The replay node's publish of message 5 waits 2 s for a subscriber (back-pressure).
+    fake = FakeTime()
+    player = Player(bag, PlayerOptions(topics=(MID,), clock_rate=10.0), now=fake.now, sleep=fake.sleep)
+    events: list[Event] = []
+    for event in player.play():
+        events.append(event)
+        if event.kind == 'message' and len(_messages(events)) == 5:
+            fake.t += 2.0
+            player.held(2.0)
+    msgs = _messages(events)
+    for k, m in enumerate(msgs):
+        offset = (m.log_ns - T0) / 1e9
+        assert m.deadline == pytest.approx(1000.0 + offset + (2.0 if k >= 5 else 0.0), abs=1e-6)
+    # Bag time goes on from where the hold began: no clock value jumps over the held 2 s.
+    ticks = [e.stamp_ns for e in events if e.kind == 'clock']
+    assert max(b - a for a, b in itertools.pairwise(ticks)) <= 150_000_000
 
 
 def test_set_rate_changes_speed_without_a_jump(bag: Path) -> None:

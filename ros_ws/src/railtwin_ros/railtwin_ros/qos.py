@@ -1,8 +1,13 @@
 """QoS profiles of railtwin topics, chosen on purpose.
 
-- ``reliable`` (default for block streams): RELIABLE, KEEP_LAST with a deep queue, VOLATILE.
-  Replay comparison needs every block; a deep queue absorbs bursts when a replay runs faster
-  than real time, and reliability makes loss visible only as back-pressure, never as holes.
+- ``reliable`` (default for block streams): RELIABLE, KEEP_ALL, VOLATILE. Replay comparison
+  needs every block, and only KEEP_ALL on both sides makes a slow subscriber hold the publisher
+  (back-pressure) instead of losing blocks. Measured with Fast DDS on this project's machine (a
+  burst of 3000 messages to a subscriber that spends 1 ms on each): KEEP_LAST 200 on both sides
+  delivered 252, KEEP_LAST 200 to KEEP_ALL 2850, KEEP_ALL to KEEP_LAST 200 247, KEEP_ALL on both
+  sides all 3000. Fast DDS holds up to :data:`KEEP_ALL_SAMPLES` messages per endpoint, so a
+  subscriber may fall that far behind (0.1 s blocks: 500 s of data per topic at 1x) before the
+  publisher waits; publishers send through :func:`railtwin_ros.backpressure.publish_held`.
 - ``sensor_data``: BEST_EFFORT, KEEP_LAST, shallow; the usual profile of live sensor drivers, for
   monitoring where the newest data matters more than completeness. Loss shows up as gaps in
   ``first_sample_index``, which the consumers count.
@@ -28,18 +33,19 @@ from rclpy.qos import (
 StreamQos = Literal['reliable', 'sensor_data']
 STREAM_QOS: tuple[StreamQos, ...] = get_args(StreamQos)
 
-#: Queue depth of reliable block streams (blocks): 20 s of 0.1 s blocks at 1x, 1 s at 20x. A deep
-#: queue lets a briefly starved subscriber catch up instead of losing blocks (about 1 kB each).
-RELIABLE_DEPTH = 200
+#: Messages a KEEP_ALL endpoint holds before the writer waits: Fast DDS's default resource limit
+#: (``max_samples``). Measured: a subscriber that took nothing received the first 10,000 of a
+#: stream (its own 5000 and the writer's), then each publish blocked 100 ms and failed. At
+#: about 2.5 kB per block of 3 channels, a stalled subscriber holds at most 12.5 MB per topic.
+KEEP_ALL_SAMPLES = 5000
 
 
-def stream_qos(kind: str, depth: int = RELIABLE_DEPTH) -> QoSProfile:
+def stream_qos(kind: str) -> QoSProfile:
     """QoS of accelerometer block and odometry streams."""
     if kind == 'reliable':
         return QoSProfile(
             reliability=ReliabilityPolicy.RELIABLE,
-            history=HistoryPolicy.KEEP_LAST,
-            depth=depth,
+            history=HistoryPolicy.KEEP_ALL,
             durability=DurabilityPolicy.VOLATILE,
         )
     if kind == 'sensor_data':

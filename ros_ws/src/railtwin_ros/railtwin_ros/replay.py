@@ -37,6 +37,7 @@ from rclpy.utilities import ok
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
+from railtwin_ros.backpressure import publish_held, wait_delivered
 from railtwin_ros.convert import time_msg
 from railtwin_ros.gate import SubscriberGate
 from railtwin_ros.lifecycle import finish, run_node
@@ -184,7 +185,8 @@ class ReplayNode(Node):
         try:
             for event in self._player.play():
                 if event.kind == 'message':
-                    self._pubs[event.topic].publish(event.data)
+                    if held := publish_held(self, self._pubs[event.topic], event.data):
+                        self._player.held(held)
                     self.published += 1
                 elif event.kind == 'clock':
                     self._clock_pub.publish(Clock(clock=time_msg(event.stamp_ns)))
@@ -201,6 +203,7 @@ class ReplayNode(Node):
                 raise
             return  # a publish cut short by the shutdown (SIGINT/SIGTERM while playing)
         self.get_logger().info(f'end of bag: {self.published} messages published')
+        wait_delivered(self, self._pubs.values())
         finish(self)
 
     def _on_gap(self, before_ns: int, after_ns: int) -> None:

@@ -20,6 +20,7 @@ from railtwin.topics import SOURCES, accel_topic, odom_topic
 from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from rclpy.node import Node
 
+from railtwin_ros.backpressure import publish_held, wait_delivered
 from railtwin_ros.convert import block_to_msg, odom_to_msg
 from railtwin_ros.gate import SubscriberGate
 from railtwin_ros.lifecycle import finish, run_node
@@ -93,6 +94,7 @@ class SyntheticSource(Node):
         while self._index + self._block <= due:
             if self._total is not None and self._index >= self._total:
                 self.get_logger().info(f'published {self._index} samples per location; done')
+                wait_delivered(self, [*self._pubs.values(), self._odom])
                 finish(self)
                 return
             self._publish_block()
@@ -114,8 +116,9 @@ class SyntheticSource(Node):
                 axes=axes,
                 samples=np.repeat(wave[:, None], len(chans), axis=1),
             )
-            pub.publish(block_to_msg(block))
-        self._odom.publish(odom_to_msg(OdomSample(stamp, self._speed * idx / self._rate_hz, self._speed)))
+            publish_held(self, pub, block_to_msg(block))
+        odom = OdomSample(stamp, self._speed * idx / self._rate_hz, self._speed)
+        publish_held(self, self._odom, odom_to_msg(odom))
         self._index = idx + n
 
 

@@ -215,6 +215,15 @@ class Player:
             self._rate = float(rate)
             self._cond.notify_all()
 
+    def held(self, seconds: float) -> None:
+        """Shift the schedule by wall time a consumer held playback (a publish that waited).
+
+        Playback then goes on at its rate from where it was, rather than catching up in a burst.
+        """
+        with self._cond:
+            if not self._paused:
+                self._w0 += seconds
+
     def stop(self) -> None:
         """End :meth:`play` at the next opportunity."""
         with self._cond:
