@@ -39,6 +39,7 @@ from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_msgs.msg import Comparison, Detection, Spectrum
 from railtwin_ros.convert import block_from_msg, odom_from_msg, time_msg
 from railtwin_ros.diagnostics import Status, to_array
+from railtwin_ros.draining import subscribe_draining
 from railtwin_ros.lifecycle import run_node
 from railtwin_ros.params import ParamSpec, declare
 from railtwin_ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, STREAM_QOS, stream_qos
@@ -176,8 +177,8 @@ class AnalysisNode(Node):
         for source in sources:
             for loc in layout.locations:
                 topic = accel_topic(source, loc)
-                self.create_subscription(AccelBlockMsg, topic, self._on_block(source, topic), qos)
-            self.create_subscription(Odometry, odom_topic(source), self._on_odom(source), qos)
+                subscribe_draining(self, AccelBlockMsg, topic, self._on_block(source, topic), qos)
+            subscribe_draining(self, Odometry, odom_topic(source), self._on_odom(source), qos)
         self._spectrum_pub = self.create_publisher(Spectrum, SPECTRUM_TOPIC, 50)
         self._detection_pub = self.create_publisher(Detection, DETECTION_TOPIC, LATCHED_QOS)
         self._comparison_pub = self.create_publisher(Comparison, COMPARISON_TOPIC, LATCHED_QOS)

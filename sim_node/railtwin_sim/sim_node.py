@@ -36,6 +36,7 @@ from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_ros.backpressure import publish_held, wait_delivered
 from railtwin_ros.convert import block_to_msg, odom_from_msg, odom_to_msg
 from railtwin_ros.diagnostics import Level, Status, to_array
+from railtwin_ros.draining import subscribe_draining
 from railtwin_ros.gate import SubscriberGate
 from railtwin_ros.lifecycle import finish, run_node
 from railtwin_ros.params import ParamSpec, declare, refusal
@@ -273,7 +274,7 @@ class SimNode(Node):
         self._gate = None
         self._state = self._waiting_state()
         if self._follow:
-            self.create_subscription(Odometry, self._odom_topic, self._on_odom, self._qos)
+            subscribe_draining(self, Odometry, self._odom_topic, self._on_odom, self._qos)
         return True
 
     def _origin(self, now_ns: int) -> int | None:

@@ -20,6 +20,7 @@ from railtwin.layout import load_layout
 from railtwin.topics import ACCEL_BLOCK_TYPE, ODOMETRY_TYPE, SOURCES, accel_topic, odom_topic
 from rclpy.node import Node
 
+from railtwin_ros.draining import subscribe_draining
 from railtwin_ros.lifecycle import run_node
 from railtwin_ros.msgtypes import message_class
 from railtwin_ros.params import ParamSpec, declare
@@ -74,7 +75,7 @@ class RecordNode(Node):
         def on_message(data: bytes) -> None:
             self._recorder.write(topic, msgtype, self.get_clock().now().nanoseconds, data)
 
-        self._subs[topic] = self.create_subscription(cls, topic, on_message, self._qos, raw=True)
+        self._subs[topic] = subscribe_draining(self, cls, topic, on_message, self._qos, raw=True)
         self._pending.discard(topic)
 
     def _discover(self) -> None:
