@@ -21,5 +21,11 @@ if [ -f "$_railtwin_root/ros_ws/install/setup.bash" ]; then
   . "$_railtwin_root/ros_ws/install/setup.bash"
   [ -n "$_railtwin_u" ] && set -u
   unset _railtwin_u
+  # Fast DDS resource limits of the reliable KEEP_ALL streams (the file says why).
+  _railtwin_dds="$_railtwin_root/ros_ws/install/railtwin_ros/share/railtwin_ros/config/fastdds_profiles.xml"
+  if [ -f "$_railtwin_dds" ]; then
+    export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_railtwin_dds}"
+  fi
+  unset _railtwin_dds
 fi
 unset _railtwin_root

@@ -15,6 +15,7 @@ setup(
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
         (f'share/{PACKAGE}/config', [str(p) for p in sorted(Path('config').glob('*.yaml'))]),
+        (f'share/{PACKAGE}/config', ['config/fastdds_profiles.xml']),
         (f'share/{PACKAGE}/layouts', [str(p) for p in sorted(Path('layouts').glob('railtwin.*'))]),
     ],
     install_requires=['setuptools'],
