@@ -176,7 +176,7 @@ def test_metadata_that_contradicts_itself_or_the_file_is_refused(
 
 def test_a_message_count_that_differs_from_the_file_is_refused(bag: Path, tmp_path: Path) -> None:
     edited = _with_metadata(bag, tmp_path, f'message_count: {N}\n', f'message_count: {N + 1}\n')
-    with pytest.raises(BagError, match=f'has {N + 1} messages listed, {N} in the file'):
+    with pytest.raises(BagError, match=f'lists {N + 1} messages on {TOPIC} but its file gave {N}'):
         BagReader(edited).__enter__()
 
 

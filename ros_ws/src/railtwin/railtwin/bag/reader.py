@@ -18,6 +18,7 @@ MCAP reader); a CRC mismatch, a damaged compressed chunk or a cut record is a
 
 from __future__ import annotations
 
+import io
 import re
 import sqlite3
 import struct
@@ -30,7 +31,9 @@ from typing import Any, Self
 
 import yaml
 from mcap.exceptions import McapError
-from mcap.reader import make_reader
+from mcap.records import Channel, Schema, Statistics
+from mcap.stream_reader import StreamReader
+from mcap.summary import Summary
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.interfaces import MessageDefinitionFormat
 from rosbags.rosbag2 import Reader as Reader2
@@ -287,13 +290,7 @@ class BagReader:
         counts_held: dict[str, int] = {}
         span: list[int] = []
         for path in sorted(self.path.glob('*.mcap')):
-            check_summary_crc(path)
-            try:
-                with path.open('rb') as f:
-                    summary = make_reader(f).get_summary()
-            except (McapError, OSError, ValueError, struct.error, EOFError) as err:
-                msg = f'{path}: cannot read the MCAP summary: {_one_line(err)}'
-                raise BagError(msg) from err
+            summary = read_summary(path)
             if summary is None or summary.statistics is None:
                 return  # no summary to compare with (rosbags reads such files by scanning)
             counts = summary.statistics.channel_message_counts
@@ -317,18 +314,11 @@ class BagReader:
     def _check_counts_and_span(self, held: dict[str, int], span: list[int]) -> None:
         """metadata.yaml's counts must be the MCAP file's; its time span yields to the file's.
 
-        Readers report counts and times from metadata.yaml; a damaged count there would be an
-        answer that differs from the data with exit 0, so it is refused. Start and duration are
-        taken from the files' statistics instead: rosbag2's own test bags disagree on them.
+        Start and duration are taken from the files' statistics: rosbag2's own test bags
+        disagree with their metadata.yaml on them.
         """
         reader = self._require()
-        for c in reader.connections:
-            if c.topic in held and c.msgcount != held[c.topic]:
-                msg = (
-                    f'does not match the MCAP file: {printable(c.topic, 120)} has {c.msgcount} '
-                    f'messages listed, {held[c.topic]} in the file'
-                )
-                raise self._bad_metadata(msg)
+        self._check_counts(reader.connections, held, exact=True)
         if not span:
             return
         self._span = (min(span), max(span))
@@ -427,25 +417,29 @@ class BagReader:
         except _READ_ERRORS as err:
             msg = f'{self.path}: cannot read messages: {_one_line(err)}'
             raise BagError(msg) from err
-        self._check_all_read(conns, read)
+        self._check_counts(conns, read, exact=False)
 
-    def _check_all_read(self, conns: list[Any], read: dict[str, int]) -> None:
-        """Every message the bag lists was read: fewer is an error, never a silently short read.
+    def _check_counts(self, conns: Iterable[Any], found: dict[str, int], *, exact: bool) -> None:
+        """The message counts ``metadata.yaml`` lists per topic are what the storage file gives.
 
-        rosbags finds a topic's messages through the connections ``metadata.yaml`` describes;
-        rosbag2's own talker test bags, whose storage files describe their topics otherwise
-        (other offered QoS, other topic ids), read as empty through it.
+        On open (``exact``) against the MCAP file's statistics: readers report counts from
+        metadata.yaml, and a damaged count there would be an answer that differs from the data
+        with exit 0. After a read (not ``exact``, topics of ``found`` only) fewer messages than
+        listed is an error, never a silently short read: rosbags finds a topic's messages
+        through the connections metadata.yaml describes, and rosbag2's own talker test bags,
+        whose storage files describe their topics otherwise (other offered QoS, other topic
+        ids), read as empty through it.
         """
         listed: dict[str, int] = {}
         for c in conns:
             listed[c.topic] = listed.get(c.topic, 0) + c.msgcount
-        short = sorted(t for t, n in listed.items() if read.get(t, 0) < n)
-        if short:
-            t = short[0]
+        wrong = sorted(t for t, n in listed.items() if (got := found.get(t, 0)) < n or (exact and got != n))
+        if wrong:
+            t = wrong[0]
             msg = (
                 f'{self.path}: the bag lists {listed[t]} messages on {printable(t, 120)} but its file gave '
-                f'{read.get(t, 0)} (metadata.yaml and the storage file disagree about the topic?)'
-                + (f'; {len(short) - 1} more topic(s) short' if len(short) > 1 else '')
+                f'{found.get(t, 0)} ({METADATA_NAME} and the storage file disagree about the topic?)'
+                + (f'; {len(wrong) - 1} more topic(s) disagree' if len(wrong) > 1 else '')
             )
             raise BagError(msg)
 
@@ -508,7 +502,7 @@ def _check_bag_file(path: Path) -> None:
         msg = f'{path}: holds a {kind} bag but is named {named}: name it *{kind}'
         raise BagError(msg)
     if kind == '.mcap':
-        check_summary_crc(path)
+        read_summary(path)
 
 
 #: The MCAP footer record (opcode, length, summary start, summary offset start, summary CRC)
@@ -518,27 +512,45 @@ _FOOTER_OPCODE = 0x02
 _MAGIC_LEN = 8
 
 
-def check_summary_crc(path: Path) -> None:
-    """The summary section of a finished MCAP file matches the CRC in its footer.
+def read_summary(path: Path) -> Summary | None:
+    """The summary section of a finished MCAP file, read once and checked against its footer.
 
     Chunk CRCs cover the messages; the summary (schemas, channels, statistics, indexes), which
     readers take the message definitions and counts from, has its own CRC in the footer. A file
-    without a footer (still being written) or without a summary CRC (0) is left to the reader.
+    without a footer (still being written) or without a summary is None, and a summary without
+    a CRC (0) is read unchecked: both are left to the reader.
+
+    Raises:
+        BagError: The footer points outside the file, the CRC does not match, or the summary
+            cannot be parsed; the message names the file.
     """
     with path.open('rb') as f:
         size = f.seek(0, 2)
         if size < _FOOTER.size + 2 * _MAGIC_LEN:
-            return
+            return None
         f.seek(size - _MAGIC_LEN - _FOOTER.size)
         opcode, length, start, _offsets, crc = _FOOTER.unpack(f.read(_FOOTER.size))
-        if opcode != _FOOTER_OPCODE or length != _FOOTER.size - 9 or not crc or not start:
-            return
+        if opcode != _FOOTER_OPCODE or length != _FOOTER.size - 9 or not start:
+            return None
         if start >= size - _MAGIC_LEN - _FOOTER.size:
             msg = f'{path}: damaged MCAP footer: the summary starts at byte {start} of {size}'
             raise BagError(msg)
         f.seek(start)
-        # The CRC covers the summary section and the footer up to the CRC field itself.
-        covered = f.read(size - _MAGIC_LEN - 4 - start)
-    if zlib.crc32(covered) != crc:
+        section = f.read(size - start)  # the summary, the footer and the closing magic
+    # The CRC covers the summary section and the footer up to the CRC field itself.
+    if crc and zlib.crc32(section[: -_MAGIC_LEN - 4]) != crc:
         msg = f'{path}: damaged MCAP summary (schemas, channels, statistics): its CRC does not match'
         raise BagError(msg)
+    summary = Summary()
+    try:
+        for record in StreamReader(io.BytesIO(section), skip_magic=True).records:
+            if isinstance(record, Statistics):
+                summary.statistics = record
+            elif isinstance(record, Schema):
+                summary.schemas[record.id] = record
+            elif isinstance(record, Channel):
+                summary.channels[record.id] = record
+    except (McapError, ValueError, struct.error, EOFError) as err:
+        msg = f'{path}: cannot read the MCAP summary: {_one_line(err)}'
+        raise BagError(msg) from err
+    return summary
