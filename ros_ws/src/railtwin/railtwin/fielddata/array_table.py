@@ -9,11 +9,11 @@ import numpy as np
 import numpy.typing as npt
 
 from railtwin.fielddata.errors import FieldDataError
-from railtwin.fielddata.table import CHUNK_ROWS, RowChunk
+from railtwin.fielddata.table import CHUNK_ROWS, CarriesOdometry, RowChunk
 
 
 @dataclass(frozen=True)
-class ArrayTable:
+class ArrayTable(CarriesOdometry):
     """Rows given as arrays.
 
     Attributes:
@@ -57,16 +57,6 @@ class ArrayTable:
     def scales(self) -> npt.NDArray[np.float64] | None:
         """None: every channel is in the ``--units`` of the import."""
         return None
-
-    @property
-    def has_speed(self) -> bool:
-        """True when speed is given."""
-        return self.speed_kmh is not None
-
-    @property
-    def has_distance(self) -> bool:
-        """True when distance is given."""
-        return self.distance_m is not None
 
     @property
     def ignored_columns(self) -> tuple[str, ...]:

@@ -13,7 +13,8 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
-from typing import Protocol, Self
+from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -62,6 +63,51 @@ class ColumnFile(Protocol):
     def close(self) -> None:
         """Release the file."""
         ...
+
+
+class OpenedColumns:
+    """What every :class:`ColumnFile` reader of a format module shares (a base class).
+
+    A subclass names its ``format``, the ``kind`` of file a damaged one is called in the error
+    (``cannot read the TDMS file: ...``), and opens its file in :meth:`_open`, filling
+    :attr:`columns`. Each format library raises its own exceptions on a damaged file; every one
+    of them becomes one :class:`FieldDataError` naming the file, never a traceback.
+    """
+
+    format: str
+    kind: str
+    streamed = True
+
+    def __init__(self, path: Path) -> None:
+        self.source = str(path)
+        self.path = path
+        self.columns: dict[str, Column] = {}
+        try:
+            self._open()
+        except FieldDataError:
+            raise
+        except Exception as err:  # noqa: BLE001  # the libraries raise many kinds on damaged files
+            raise self.damaged(err) from None
+
+    def _open(self) -> None:
+        """Open the file and fill :attr:`columns`."""
+        raise NotImplementedError
+
+    def damaged(self, err: BaseException) -> FieldDataError:
+        """The one error of a file the format library cannot read."""
+        return FieldDataError(
+            f'{self.path}: cannot read the {self.kind} file: {type(err).__name__}: {printable(str(err), 200)}'
+        )
+
+
+def unique_names(names: list[str]) -> list[str]:
+    """The names, each repeated one numbered (``name#2``, ``name#3``) so that every one is unique."""
+    seen: dict[str, int] = {}
+    out = []
+    for name in names:
+        seen[name] = seen.get(name, 0) + 1
+        out.append(name if seen[name] == 1 else f'{name}#{seen[name]}')
+    return out
 
 
 @dataclass(frozen=True)
@@ -213,11 +259,7 @@ class ColumnTable(OpenedTable):
         self._has_speed = roles.speed is not None or roles.tacho is not None
         self._has_distance = roles.distance is not None
 
-    def __enter__(self) -> Self:
-        """The open table."""
-        return self
-
-    def __exit__(self, *exc: object) -> None:
+    def close(self) -> None:
         """Close the file."""
         self.file.close()
 

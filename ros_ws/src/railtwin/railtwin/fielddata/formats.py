@@ -15,72 +15,48 @@ UFF58 (ASCII and binary 58b) has a reader of its own, :mod:`railtwin.fielddata.u
 reads and parses a whole file in memory, so its memory would grow with the recording.
 
 Each library raises its own exceptions on a damaged file; every one of them becomes one
-:class:`FieldDataError` naming the file, never a traceback.
+:class:`FieldDataError` naming the file, never a traceback (:class:`~.columns.OpenedColumns`).
 """
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from railtwin.fielddata.columns import F64, Column
+from railtwin.fielddata.columns import F64, Column, OpenedColumns, unique_names
 from railtwin.fielddata.errors import FieldDataError
 from railtwin.text import printable
 
 
-def _damaged(path: Path, what: str, err: BaseException) -> FieldDataError:
-    return FieldDataError(
-        f'{path}: cannot read the {what} file: {type(err).__name__}: {printable(str(err), 200)}'
-    )
-
-
-def _unique(names: list[str]) -> list[str]:
-    seen: dict[str, int] = {}
-    out = []
-    for name in names:
-        seen[name] = seen.get(name, 0) + 1
-        out.append(name if seen[name] == 1 else f'{name}#{seen[name]}')
-    return out
-
-
-class TdmsColumns:
+class TdmsColumns(OpenedColumns):
     """A TDMS file opened for streaming (``TdmsFile.open``: metadata now, data on demand)."""
 
     format = 'NI TDMS'
-    streamed = True
+    kind = 'TDMS'
 
-    def __init__(self, path: Path) -> None:
+    def _open(self) -> None:
         from nptdms import TdmsFile  # noqa: PLC0415  # imported by the formats that need it
 
-        self.source = str(path)
-        self.path = path
-        try:
-            self._file = TdmsFile.open(path)
-            self._channels: dict[str, Any] = {}
-            self.columns: dict[str, Column] = {}
-            for group in self._file.groups():
-                for ch in group.channels():
-                    name = f'{group.name}/{ch.name}'
-                    props = ch.properties
-                    inc = props.get('wf_increment')
-                    rate = 1.0 / float(inc) if inc and math.isfinite(float(inc)) and float(inc) > 0 else None
-                    unit = props.get('unit_string')
-                    self._channels[name] = ch
-                    self.columns[name] = Column(name, len(ch), rate, str(unit) if unit else None)
-        except FieldDataError:
-            raise
-        except Exception as err:  # noqa: BLE001  # npTDMS raises many kinds on damaged files
-            raise _damaged(path, 'TDMS', err) from None
+        self._file = TdmsFile.open(self.path)
+        self._channels: dict[str, Any] = {}
+        for group in self._file.groups():
+            for ch in group.channels():
+                name = f'{group.name}/{ch.name}'
+                props = ch.properties
+                inc = props.get('wf_increment')
+                rate = 1.0 / float(inc) if inc and math.isfinite(float(inc)) and float(inc) > 0 else None
+                unit = props.get('unit_string')
+                self._channels[name] = ch
+                self.columns[name] = Column(name, len(ch), rate, str(unit) if unit else None)
 
     def read(self, name: str, r0: int, r1: int) -> F64:
         """Rows ``r0:r1`` of a channel (scaled as the file says)."""
         try:
             data = self._channels[name].read_data(offset=r0, length=r1 - r0)
         except Exception as err:  # noqa: BLE001  # a damaged segment
-            raise _damaged(self.path, 'TDMS', err) from None
+            raise self.damaged(err) from None
         return np.asarray(data, dtype=np.float64)
 
     def close(self) -> None:
@@ -88,30 +64,25 @@ class TdmsColumns:
         self._file.close()
 
 
-class MdfColumns:
+class MdfColumns(OpenedColumns):
     """An MDF 3/4 file: channels by name, each group's master channel as its time."""
 
     format = 'ASAM MDF'
-    streamed = True
+    kind = 'MDF'
 
-    def __init__(self, path: Path) -> None:
+    def _open(self) -> None:
         from asammdf import MDF  # noqa: PLC0415
 
-        self.source = str(path)
-        self.path = path
-        try:
-            self._mdf = MDF(path)
-            entries: list[tuple[str, int, int, Column]] = []
-            groups: list[Any] = list(self._mdf.groups)
-            for gi, group in enumerate(groups):
-                n = int(group.channel_group.cycles_nr)
-                master = self._mdf.masters_db.get(gi)
-                for ci, ch in enumerate(group.channels):
-                    unit = getattr(ch, 'unit', '') or None
-                    entries.append((ch.name, gi, ci, Column(ch.name, n, None, unit, is_time=ci == master)))
-        except Exception as err:  # noqa: BLE001  # asammdf raises many kinds on damaged files
-            raise _damaged(path, 'MDF', err) from None
-        names = _unique([e[0] for e in entries])
+        self._mdf = MDF(self.path)
+        entries: list[tuple[str, int, int, Column]] = []
+        groups: list[Any] = list(self._mdf.groups)
+        for gi, group in enumerate(groups):
+            n = int(group.channel_group.cycles_nr)
+            master = self._mdf.masters_db.get(gi)
+            for ci, ch in enumerate(group.channels):
+                unit = getattr(ch, 'unit', '') or None
+                entries.append((ch.name, gi, ci, Column(ch.name, n, None, unit, is_time=ci == master)))
+        names = unique_names([e[0] for e in entries])
         self._where = {
             name: (gi, ci, col.is_time) for name, (_, gi, ci, col) in zip(names, entries, strict=True)
         }
@@ -129,7 +100,7 @@ class MdfColumns:
             else:
                 data = self._mdf.get(group=gi, index=ci, record_offset=r0, record_count=r1 - r0).samples
         except Exception as err:  # noqa: BLE001
-            raise _damaged(self.path, 'MDF', err) from None
+            raise self.damaged(err) from None
         return np.asarray(data, dtype=np.float64)
 
     def close(self) -> None:
@@ -137,7 +108,7 @@ class MdfColumns:
         self._mdf.close()
 
 
-class Mat73Columns:
+class Mat73Columns(OpenedColumns):
     """A MATLAB v7.3 file (HDF5, by h5py): numeric vectors, and ``data`` + ``channels`` expanded.
 
     MATLAB writes an N x C matrix as an HDF5 dataset of shape (C, N) (column-major), so a
@@ -147,29 +118,21 @@ class Mat73Columns:
     """
 
     format = 'MATLAB v7.3'
-    streamed = True
+    kind = 'MATLAB v7.3'
 
-    def __init__(self, path: Path) -> None:
+    def _open(self) -> None:
         import h5py  # noqa: PLC0415
 
-        self.source = str(path)
-        self.path = path
-        try:
-            self._h5 = h5py.File(path, 'r')
-            self._sources: dict[str, tuple[Any, int | None]] = {}
-            self.columns: dict[str, Column] = {}
-            datasets = {k: v for k, v in self._h5.items() if isinstance(v, h5py.Dataset)}
-            for name, ds in datasets.items():
-                cls = _attr(ds, 'MATLAB_class')
-                if name in {'data', 'channels'} or cls not in _NUMERIC or ds.ndim != 2 or min(ds.shape) != 1:  # noqa: PLR2004
-                    continue
-                self._add(name, ds, None, ds.size)
-            if 'data' in datasets:
-                self._matrix(datasets['data'], datasets.get('channels'))
-        except FieldDataError:
-            raise
-        except Exception as err:  # noqa: BLE001  # h5py raises many kinds on damaged files
-            raise _damaged(path, 'MATLAB v7.3', err) from None
+        self._h5 = h5py.File(self.path, 'r')
+        self._sources: dict[str, tuple[Any, int | None]] = {}
+        datasets = {k: v for k, v in self._h5.items() if isinstance(v, h5py.Dataset)}
+        for name, ds in datasets.items():
+            cls = _attr(ds, 'MATLAB_class')
+            if name in {'data', 'channels'} or cls not in _NUMERIC or ds.ndim != 2 or min(ds.shape) != 1:  # noqa: PLR2004
+                continue
+            self._add(name, ds, None, ds.size)
+        if 'data' in datasets:
+            self._matrix(datasets['data'], datasets.get('channels'))
 
     def _add(self, name: str, ds: Any, row: int | None, length: int) -> None:
         self._sources[name] = (ds, row)
@@ -219,7 +182,7 @@ class Mat73Columns:
             else:
                 data = ds[r0:r1, 0]
         except Exception as err:  # noqa: BLE001
-            raise _damaged(self.path, 'MATLAB v7.3', err) from None
+            raise self.damaged(err) from None
         return np.asarray(data, dtype=np.float64)
 
     def close(self) -> None:

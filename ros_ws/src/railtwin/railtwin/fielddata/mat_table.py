@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import BinaryIO, Self
+from typing import BinaryIO
 
 import numpy as np
 import numpy.typing as npt
@@ -58,14 +58,6 @@ class MatTable(OpenedTable):
         except BaseException:
             self._mat.close()
             raise
-
-    def __enter__(self) -> Self:
-        """The open table."""
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        """Remove temporary files."""
-        self.close()
 
     def close(self) -> None:
         """Drop the maps and remove temporary files."""

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from contextlib import AbstractContextManager, nullcontext
+from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Literal
 
@@ -108,7 +108,7 @@ def open_table(
     valid = {c.number for c in layout.channels}
     kind = detect_kind(path)
     if kind == 'csv':
-        return nullcontext(CsvTable(path, valid, cmap=cmap, layout=layout, units=units))
+        return CsvTable(path, valid, cmap=cmap, layout=layout, units=units)
     if kind == 'mat' and cmap is None:
         return MatTable(path, valid)
     if kind in {'bag', 'mcap', 'ros1'}:

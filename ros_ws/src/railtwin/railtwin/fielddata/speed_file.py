@@ -35,7 +35,7 @@ import numpy.typing as npt
 from railtwin.fielddata.channel_map import SPEED_UNITS, SpeedFileSpec, find
 from railtwin.fielddata.csv_table import delimiter_of, has_decimal_comma, is_number, read_header, split_fields
 from railtwin.fielddata.errors import FieldDataError
-from railtwin.fielddata.table import RowChunk
+from railtwin.fielddata.table import CarriesOdometry, RowChunk
 from railtwin.fielddata.track_odometry import haversine
 from railtwin.fielddata.validate import TimeOrder
 from railtwin.text import printable
@@ -51,14 +51,15 @@ LONGITUDE_NAMES = ('longitude', 'lon', 'lng')
 
 
 @dataclass(frozen=True)
-class SpeedLog:
+class SpeedLog(CarriesOdometry):
     """A speed log read into memory, ready to give every row of a recording its speed.
 
     Attributes:
         source: The log, for messages.
         t_s: Sample times on the recording's stamps (s), increasing.
         speed_kmh: Speed at those times (km/h), or None.
-        distance_m: Distance along the track at those times (m), or None.
+        distance_m: Distance along the track at those times (m; of a GNSS track, its path
+            length), or None.
         kind: What the log holds: ``speed``, ``distance``, ``speed and distance`` or ``GNSS``.
     """
 
@@ -67,16 +68,6 @@ class SpeedLog:
     speed_kmh: F64 | None
     distance_m: F64 | None
     kind: str
-
-    @property
-    def has_speed(self) -> bool:
-        """True when the log gives speed."""
-        return self.speed_kmh is not None
-
-    @property
-    def has_distance(self) -> bool:
-        """True when the log gives distance (a GNSS track: its path length)."""
-        return self.distance_m is not None
 
     def describe(self) -> str:
         """One line for the quality report."""

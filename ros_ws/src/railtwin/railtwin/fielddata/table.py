@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Literal, Protocol, get_args
+from typing import Literal, Protocol, Self, get_args
 
 import numpy as np
 import numpy.typing as npt
@@ -54,6 +54,27 @@ class RowChunk:
     def n_rows(self) -> int:
         """Number of rows."""
         return int(self.values.shape[0])
+
+
+class CarriesOdometry:
+    """``has_speed`` and ``has_distance`` of data that carries optional speed and distance arrays.
+
+    A base class for the dataclasses whose fields ``speed_kmh`` and ``distance_m`` are the
+    arrays (None: not given).
+    """
+
+    speed_kmh: npt.NDArray[np.float64] | None
+    distance_m: npt.NDArray[np.float64] | None
+
+    @property
+    def has_speed(self) -> bool:
+        """True when speed is given."""
+        return self.speed_kmh is not None
+
+    @property
+    def has_distance(self) -> bool:
+        """True when distance is given."""
+        return self.distance_m is not None
 
 
 class Table(Protocol):
@@ -112,7 +133,8 @@ class OpenedTable:
     the channel map states, None: the time column gives it), ``_scales`` (per value column, the
     factor to m/s^2 of a channel map; None: the ``--units`` of the import), ``_has_speed`` and
     ``_has_distance``, ``_ignored`` (columns the importer does not use) and ``_progress_total``
-    (bytes or rows).
+    (bytes or rows). It is a context manager: leaving it calls :meth:`close`, which releases
+    what the reader holds open (nothing, unless a reader overrides it).
     """
 
     _source: str
@@ -123,6 +145,17 @@ class OpenedTable:
     _has_distance: bool = False
     _ignored: tuple[str, ...] = ()
     _progress_total: int
+
+    def __enter__(self) -> Self:
+        """The open table."""
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        """Release the file (:meth:`close`)."""
+        self.close()
+
+    def close(self) -> None:
+        """Release what the reader holds open: nothing here."""
 
     @property
     def source(self) -> str:

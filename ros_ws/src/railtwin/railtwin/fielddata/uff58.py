@@ -29,7 +29,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-from railtwin.fielddata.columns import F64, Column
+from railtwin.fielddata.columns import F64, Column, OpenedColumns, unique_names
 from railtwin.fielddata.errors import FieldDataError
 from railtwin.text import printable
 
@@ -72,15 +72,14 @@ class _Function:
     ord_type: int
 
 
-class Uff58Columns:
+class Uff58Columns(OpenedColumns):
     """The type-58 functions of a universal file, one column per function (``id1``)."""
 
     format = 'UFF58'
-    streamed = True
+    kind = 'UFF'
 
-    def __init__(self, path: Path) -> None:
-        self.source = str(path)
-        self.path = path
+    def _open(self) -> None:
+        path = self.path
         try:
             self._f: BinaryIO = path.open('rb')
         except OSError as err:
@@ -88,20 +87,18 @@ class Uff58Columns:
             raise FieldDataError(msg) from None
         try:
             found = _index(self._f, path)
-        except FieldDataError:
-            self._f.close()
-            raise
         except (ValueError, IndexError, OverflowError, UnicodeDecodeError) as err:
             self._f.close()
             msg = f'{path}: cannot read the UFF file: a damaged dataset header ({printable(str(err), 120)})'
             raise FieldDataError(msg) from None
+        except BaseException:
+            self._f.close()
+            raise
         if not found:
             self._f.close()
             msg = f'{path}: no type-58 (function) dataset in the universal file'
             raise FieldDataError(msg)
-        self._sets: dict[str, _Dataset] = {}
-        for name, ds in zip(_unique([d.name for d in found]), found, strict=True):
-            self._sets[name] = ds
+        self._sets = dict(zip(unique_names([d.name for d in found]), found, strict=True))
         self.columns = {n: Column(n, d.length, d.rate_hz, d.units) for n, d in self._sets.items()}
 
     def read(self, name: str, r0: int, r1: int) -> F64:
@@ -154,15 +151,6 @@ class Uff58Columns:
     def close(self) -> None:
         """Release the file."""
         self._f.close()
-
-
-def _unique(names: list[str]) -> list[str]:
-    seen: dict[str, int] = {}
-    out = []
-    for name in names:
-        seen[name] = seen.get(name, 0) + 1
-        out.append(name if seen[name] == 1 else f'{name}#{seen[name]}')
-    return out
 
 
 def _is_delimiter(line: bytes) -> bool:
