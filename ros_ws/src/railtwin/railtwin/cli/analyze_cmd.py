@@ -23,6 +23,7 @@ from railtwin.analysis.config import (
     LOW_BAND,
     WINDOW_TYPES,
     AnalysisConfig,
+    BandConfig,
     DetectorConfig,
 )
 from railtwin.analysis.detectors import ModeLike
@@ -87,19 +88,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar='K',
         help='highest harmonic k of a track spacing (lambda = spacing / k); default 3',
     )
-    low = LOW_BAND
     p.add_argument('--window', choices=WINDOW_TYPES, default='hann', help='window function of the spectra')
     p.add_argument(
-        '--window-s', type=float, default=low.window_s, metavar='S', help='low-band window length (s)'
-    )
-    p.add_argument(
-        '--segment-s', type=float, default=low.segment_s, metavar='S', help='low-band Welch segment (s)'
-    )
-    p.add_argument(
-        '--overlap', type=float, default=low.overlap, metavar='FRACTION', help='Welch segment overlap'
-    )
-    p.add_argument(
-        '--update-s', type=float, default=low.update_s, metavar='S', help='low-band update interval (s)'
+        '--overlap', type=float, default=LOW_BAND.overlap, metavar='FRACTION', help='Welch segment overlap'
     )
     p.add_argument(
         '--psd-peak',
@@ -124,37 +115,38 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar='S',
         help='Welch segment of the --psd-peak PSD (s): its inverse is the resolution; default 16.384',
     )
-    p.add_argument('--f-low', type=float, default=low.f_low, metavar='HZ', help='low band: lower edge (Hz)')
-    p.add_argument('--f-high', type=float, default=low.f_high, metavar='HZ', help='low band: upper edge (Hz)')
-    high = HIGH_BAND
-    p.add_argument(
-        '--high-f-low', type=float, default=high.f_low, metavar='HZ', help='high (P2) band: lower edge (Hz)'
-    )
-    p.add_argument(
-        '--high-f-high', type=float, default=high.f_high, metavar='HZ', help='high (P2) band: upper edge (Hz)'
-    )
-    p.add_argument(
-        '--high-window-s', type=float, default=high.window_s, metavar='S', help='high band: window length (s)'
-    )
-    p.add_argument(
-        '--high-segment-s',
-        type=float,
-        default=high.segment_s,
-        metavar='S',
-        help='high band: Welch segment (s)',
-    )
-    p.add_argument(
-        '--high-update-s',
-        type=float,
-        default=high.update_s,
-        metavar='S',
-        help='high band: update interval (s)',
-    )
+    _add_band_options(p, LOW_BAND, '', 'low band')
+    _add_band_options(p, HIGH_BAND, 'high-', 'high (P2) band')
     p.add_argument(
         '--no-high-band', action='store_true', help='analyse the low band only (no P2 band at the axle boxes)'
     )
     add_json_flag(p)
     p.set_defaults(func=run)
+
+
+#: The options of one analysis band: (field of BandConfig, option, metavar, what it sets).
+_BAND_OPTIONS = (
+    ('f_low', 'f-low', 'HZ', 'lower edge (Hz)'),
+    ('f_high', 'f-high', 'HZ', 'upper edge (Hz)'),
+    ('window_s', 'window-s', 'S', 'window length (s)'),
+    ('segment_s', 'segment-s', 'S', 'Welch segment (s)'),
+    ('update_s', 'update-s', 'S', 'update interval (s)'),
+)
+
+
+def _add_band_options(p: argparse.ArgumentParser, band: BandConfig, prefix: str, name: str) -> None:
+    """``--{prefix}f-low`` and the other options of one band, its defaults the band's own."""
+    for attr, option, metavar, what in _BAND_OPTIONS:
+        default = getattr(band, attr)
+        p.add_argument(
+            f'--{prefix}{option}', type=float, default=default, metavar=metavar, help=f'{name}: {what}'
+        )
+
+
+def _band(args: argparse.Namespace, band: BandConfig, prefix: str) -> BandConfig:
+    """The band as the options of :func:`_add_band_options` set it (``--overlap`` for all bands)."""
+    given = {attr: getattr(args, f'{prefix}{option}'.replace('-', '_')) for attr, option, *_ in _BAND_OPTIONS}
+    return replace(band, overlap=args.overlap, **given)
 
 
 @dataclass
@@ -236,24 +228,7 @@ def _events(reader: BagReader, topics: list[str]) -> Iterator[tuple[int, str, st
 
 def _config(args: argparse.Namespace) -> AnalysisConfig:
     """The analysis options of the command line (every band edge and window)."""
-    low = replace(
-        LOW_BAND,
-        f_low=args.f_low,
-        f_high=args.f_high,
-        window_s=args.window_s,
-        segment_s=args.segment_s,
-        overlap=args.overlap,
-        update_s=args.update_s,
-    )
-    high = replace(
-        HIGH_BAND,
-        f_low=args.high_f_low,
-        f_high=args.high_f_high,
-        window_s=args.high_window_s,
-        segment_s=args.high_segment_s,
-        overlap=args.overlap,
-        update_s=args.high_update_s,
-    )
+    low, high = _band(args, LOW_BAND, ''), _band(args, HIGH_BAND, 'high-')
     return AnalysisConfig(
         bands=(low,) if args.no_high_band else (low, high),
         window=args.window,

@@ -12,21 +12,26 @@ import math
 from pathlib import Path
 
 from railtwin.calibration import Calibration, calibrate, calibration_record, write_calibrated
-from railtwin.cli.common import add_json_flag, add_report_flag, print_record, print_table, write_json_file
+from railtwin.cli.common import (
+    add_command,
+    add_json_flag,
+    add_report_flag,
+    print_record,
+    print_table,
+    write_json_file,
+)
 from railtwin.cli.progress import progress
 from railtwin.dynamics.params import load_preset
 from railtwin.errors import RailtwinError
 
 ORDER = 47
+#: The line of the command in ``railtwin --help``.
+SUMMARY = 'fit a preset to a recording (order tracking, identified parameters with uncertainties)'
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
-    p = sub.add_parser(
-        'calibrate',
-        help='fit a preset to a recording (order tracking, identified parameters with uncertainties)',
-        description=__doc__.splitlines()[0] if __doc__ else None,
-    )
+    p = add_command(sub, 'calibrate', __doc__, SUMMARY)
     p.add_argument(
         'bag', metavar='BAG', help='recorded run (rosbag2 folder with /measured/... and /measured/odom)'
     )

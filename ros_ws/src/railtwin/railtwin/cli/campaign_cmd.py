@@ -18,22 +18,20 @@ from pathlib import Path
 from typing import Any
 
 from railtwin.campaign.manifest import Run, read_runs
-from railtwin.cli.common import add_json_flag, print_json
+from railtwin.cli.common import add_command, add_json_flag, print_json
 from railtwin.cli.progress import progress
 from railtwin.errors import RailtwinError
 from railtwin.text import printable
 
 ORDER = 62
+#: The line of the command in ``railtwin --help``.
+SUMMARY = 'analyse many runs (bags, globs, a manifest CSV) on a Dask cluster into a Parquet dataset'
 EXIT_RUN_ERRORS = 1
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
-    p = sub.add_parser(
-        'campaign',
-        help='analyse many runs (bags, globs, a manifest CSV) on a Dask cluster into a Parquet dataset',
-        description=__doc__.splitlines()[0] if __doc__ else None,
-    )
+    p = add_command(sub, 'campaign', __doc__, SUMMARY)
     p.add_argument('inputs', nargs='+', metavar='INPUT', help='bag, quoted glob of bags, or manifest .csv')
     p.add_argument(
         '--out', required=True, metavar='DIR', help='Parquet dataset folder (resumed when it exists)'

@@ -18,6 +18,27 @@ from railtwin.text import printable
 Handler = Callable[[argparse.Namespace], int]
 
 
+def add_command(
+    sub: argparse._SubParsersAction[argparse.ArgumentParser], name: str, doc: str | None, summary: str
+) -> argparse.ArgumentParser:
+    """A subcommand's parser, ``summary`` its line in ``railtwin --help``.
+
+    The first line of ``doc`` (the command module's docstring) is the description of its own
+    ``--help``.
+    """
+    return sub.add_parser(name, help=summary, description=doc.splitlines()[0] if doc else None)
+
+
+def add_cluster_flags(parser: argparse.ArgumentParser, what: str) -> None:
+    """Add ``--scheduler`` and ``--workers``: where ``what`` is evaluated (default: this process)."""
+    parser.add_argument(
+        '--scheduler', metavar='tcp://HOST:PORT', help=f'evaluate {what} on this Dask scheduler'
+    )
+    parser.add_argument(
+        '--workers', type=int, metavar='N', help=f'evaluate {what} on a local Dask cluster of N workers'
+    )
+
+
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
     """Add the ``--json`` flag every subcommand has."""
     parser.add_argument('--json', action='store_true', help='print machine-readable JSON on stdout')

@@ -7,27 +7,30 @@ from pathlib import Path
 
 from railtwin.calibration.mitigate import Ranking, rank_fixes, speed_history
 from railtwin.campaign.studies import mapper
-from railtwin.cli.common import add_json_flag, add_report_flag, print_record, print_table, write_json_file
+from railtwin.cli.common import (
+    add_cluster_flags,
+    add_command,
+    add_json_flag,
+    add_report_flag,
+    print_record,
+    print_table,
+    write_json_file,
+)
 from railtwin.dynamics.params import load_preset
 
 ORDER = 48
+#: The line of the command in ``railtwin --help``.
+SUMMARY = 'what would fix it: candidate fixes ranked on the (calibrated) twin along the recorded speeds'
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
-    p = sub.add_parser(
-        'mitigate',
-        help='what would fix it: candidate fixes ranked on the (calibrated) twin along the recorded speeds',
-        description=__doc__.splitlines()[0] if __doc__ else None,
-    )
+    p = add_command(sub, 'mitigate', __doc__, SUMMARY)
     p.add_argument('bag', metavar='BAG', help='recorded run whose speed history is used (/measured/odom)')
     p.add_argument('--preset', required=True, help='calibrated preset TOML (or a bundled preset name)')
     p.add_argument('--location', default='floor/mid', help='sensor location judged (default floor/mid)')
     add_report_flag(p, 'mitigation.json (the ranking: every fix with its RMS and Wz along the run)')
-    p.add_argument('--scheduler', metavar='tcp://HOST:PORT', help='evaluate the fixes on this Dask scheduler')
-    p.add_argument(
-        '--workers', type=int, metavar='N', help='evaluate the fixes on a local Dask cluster of N workers'
-    )
+    add_cluster_flags(p, 'the fixes')
     add_json_flag(p)
     p.set_defaults(func=run)
 

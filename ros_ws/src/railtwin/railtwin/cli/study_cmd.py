@@ -10,19 +10,17 @@ from __future__ import annotations
 import argparse
 
 from railtwin.campaign.studies import grid_points, mapper, parse_axis, run_study
-from railtwin.cli.common import add_json_flag, print_json, print_table
+from railtwin.cli.common import add_cluster_flags, add_command, add_json_flag, print_json, print_table
 from railtwin.cli.dynamics_args import add_preset_args, parse_speeds_kmh, preset_from_args
 
 ORDER = 44
+#: The line of the command in ``railtwin --help``.
+SUMMARY = 'sweep the twin over a grid of preset parameters (one task per point, optionally on Dask)'
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
-    p = sub.add_parser(
-        'study',
-        help='sweep the twin over a grid of preset parameters (one task per point, optionally on Dask)',
-        description=__doc__.splitlines()[0] if __doc__ else None,
-    )
+    p = add_command(sub, 'study', __doc__, SUMMARY)
     add_preset_args(p)
     p.add_argument(
         '--grid',
@@ -37,8 +35,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--location', default='floor/mid', help='layout location (default floor/mid)')
     p.add_argument('--axis', default='z', choices=['x', 'y', 'z'], help='vehicle axis (default z)')
     p.add_argument('--seed', type=int, default=0, help='seed of the random irregularity (default 0)')
-    p.add_argument('--scheduler', metavar='tcp://HOST:PORT', help='evaluate on this Dask scheduler')
-    p.add_argument('--workers', type=int, metavar='N', help='evaluate on a local Dask cluster of N workers')
+    add_cluster_flags(p, 'the grid points')
     add_json_flag(p)
     p.set_defaults(func=run)
 
