@@ -98,15 +98,7 @@ def _block(
     location: str, first: int, columns: tuple[tuple[int, ...], tuple[Axis, ...]], x: Any
 ) -> AccelBlock:
     """A SYNTHETIC block of the benchmark's stream (sample ``first`` at T0 + first / FS)."""
-    return AccelBlock(
-        stamp_ns=sample_stamp_ns(T0, first, FS),
-        location=location,
-        sample_rate=FS,
-        first_sample_index=first,
-        channels=columns[0],
-        axes=columns[1],
-        samples=np.asarray(x, dtype=np.float32),
-    )
+    return AccelBlock.in_stream(T0, FS, first, location, columns, samples=x)
 
 
 def _feed(

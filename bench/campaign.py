@@ -70,15 +70,7 @@ def write_bag(path: Path, seed: int) -> None:
                 samples = 0.05 * rng.standard_normal((BLOCK, len(chans)))
                 z = [j for j, a in enumerate(axes) if a == 'z']
                 samples[:, z] += wheel[first : first + BLOCK, None]
-                block = AccelBlock(
-                    stamp_ns=sample_stamp_ns(T0, first, FS),
-                    location=loc,
-                    sample_rate=FS,
-                    first_sample_index=first,
-                    channels=chans,
-                    axes=axes,
-                    samples=samples.astype(np.float32),
-                )
+                block = AccelBlock.in_stream(T0, FS, first, loc, (chans, axes), samples=samples)
                 w.write_block(accel_topic('measured', loc), block)
 
 

@@ -18,7 +18,6 @@ Not a test; ``bench/run.py`` calls :func:`run_straddle_benchmark`.
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any
 
@@ -49,55 +48,24 @@ def _reference(seconds: float) -> dict[str, Any]:
     preset = load_preset('straddle_monorail')
     sim = CoupledSimulator.from_preset(preset, sample_rate=RATE)
     sim.step(BLOCK, SPEED)  # leave the static start behind: a state with motion in it
-    system = sim.system
-    nv, nm, ns = system.n_dofs, system.n_modes, system.n_slots
-    x0_slots = np.array(sim._x)  # noqa: SLF001  # the state the next block starts from
-    s0 = sim.distance
-    n = round(seconds * RATE)
+    problem = sim.reference_problem(round(seconds * RATE), SPEED)
     started = time.process_time()
-    block = sim.step(n, SPEED)
+    block = sim.step(problem.t.size - 1, SPEED)
     rk4_cpu = time.process_time() - started
-    # One state per span from the rearmost loaded span to the foremost the run reaches.
-    length = system.beam.span if system.beam is not None else 1.0
-    first_span = math.floor((s0 + system.x.min()) / length)
-    last_span = math.floor((s0 + SPEED * seconds + system.x.max()) / length)
-    n_spans = last_span - first_span + 1
-    nb = n_spans * nm
-    x0 = np.zeros(2 * nv + 2 * nb)
-    x0[: 2 * nv] = x0_slots[: 2 * nv]
-    nb_slots = ns * nm
-    top = math.floor((s0 + system.x.max()) / length)
-    for k in range(first_span, top + 1):
-        src = (k % ns) * nm
-        dst = (k - first_span) * nm
-        x0[2 * nv + dst : 2 * nv + dst + nm] = x0_slots[2 * nv + src : 2 * nv + src + nm]
-        x0[2 * nv + nb + dst : 2 * nv + nb + dst + nm] = x0_slots[
-            2 * nv + nb_slots + src : 2 * nv + nb_slots + src + nm
-        ]
-    h = 1.0 / RATE
-    t_samples = np.arange(n + 1) * h
-    r, rd = sim.inputs(s0 + SPEED * t_samples, np.full(n + 1, SPEED))
-
-    def rhs(t: float, x: np.ndarray) -> np.ndarray:
-        j = min(int(t / h), n - 1)
-        w = t / h - j
-        return system.reference_derivative(
-            x,
-            s0 + SPEED * t,
-            SPEED,
-            r=(1 - w) * r[j] + w * r[j + 1],
-            rd=(1 - w) * rd[j] + w * rd[j + 1],
-            first_span=first_span,
-        )
-
+    t = problem.t
     started = time.process_time()
     sol = solve_ivp(
-        rhs, (0.0, n * h), x0, method='RK45', t_eval=t_samples[1:], rtol=1e-8, atol=1e-12, max_step=2 * h
+        problem.rhs,
+        (0.0, t[-1]),
+        problem.x0,
+        method='RK45',
+        t_eval=t[1:],
+        rtol=1e-8,
+        atol=1e-12,
+        max_step=2 * t[1],
     )
     ivp_cpu = time.process_time() - started
-    S = system.model.output_matrix()
-    qdd = np.array([rhs(t, sol.y[:, i])[nv : 2 * nv] for i, t in enumerate(t_samples[1:])])
-    ref = (S @ qdd.T).T
+    ref = problem.outputs(sol.y)
     peak = np.max(np.abs(ref), axis=0)
     deviation = float(np.max(np.abs(block.accel - ref) / peak))
     return {

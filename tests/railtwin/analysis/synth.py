@@ -127,15 +127,7 @@ def run(
                 )
             yield Event(
                 source,
-                AccelBlock(
-                    stamp_ns=sample_stamp_ns(T0, first, FS),
-                    location=loc,
-                    sample_rate=FS,
-                    first_sample_index=first,
-                    channels=chans,
-                    axes=axes,
-                    samples=samples.astype(np.float32),
-                ),
+                AccelBlock.in_stream(T0, FS, first, loc, (chans, axes), samples=samples),
                 None,
             )
 

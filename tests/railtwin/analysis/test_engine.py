@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from railtwin.analysis.config import AnalysisConfig, AnalysisConfigError, BandConfig
 from railtwin.analysis.engine import Analyzer
-from railtwin.blocks import AccelBlock, sample_stamp_ns
+from railtwin.blocks import AccelBlock
 from railtwin.errors import RailtwinError
 from railtwin.odometry import OdomSample
 from railtwin.units import kmh_to_mps
@@ -23,15 +23,7 @@ FLOOR = {'floor/mid': 1.0}
 
 
 def _block(first: int, samples: np.ndarray, location: str = 'floor/mid') -> AccelBlock:
-    return AccelBlock(
-        stamp_ns=sample_stamp_ns(T0, first, FS),
-        location=location,
-        sample_rate=FS,
-        first_sample_index=first,
-        channels=(31, 32, 33),
-        axes=('x', 'y', 'z'),
-        samples=samples.astype(np.float32),
-    )
+    return AccelBlock.in_stream(T0, FS, first, location, ((31, 32, 33), ('x', 'y', 'z')), samples=samples)
 
 
 def _noise_blocks(seconds: float, start: int = 0, seed: int = 0) -> list[AccelBlock]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from railtwin.bag.codec import block_to_msg, serialize
-from railtwin.blocks import AccelBlock, sample_stamp_ns
+from railtwin.blocks import AccelBlock
 from railtwin.topics import ACCEL_BLOCK_TYPE
 
 T0 = 1_700_000_000_000_000_000
@@ -13,15 +13,8 @@ RATE = 2000.0
 
 def block(first: int, n: int = 200, *, location: str = 'floor/mid', seed: int = 0) -> AccelBlock:
     rng = np.random.default_rng(seed + first)
-    return AccelBlock(
-        stamp_ns=sample_stamp_ns(T0, first, RATE),
-        location=location,
-        sample_rate=RATE,
-        first_sample_index=first,
-        channels=(31, 32, 33),
-        axes=('x', 'y', 'z'),
-        samples=rng.standard_normal((n, 3)).astype(np.float32),  # synthetic noise
-    )
+    noise = rng.standard_normal((n, 3))  # synthetic
+    return AccelBlock.in_stream(T0, RATE, first, location, ((31, 32, 33), ('x', 'y', 'z')), samples=noise)
 
 
 def cdr(b: AccelBlock) -> bytes:

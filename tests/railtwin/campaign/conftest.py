@@ -22,14 +22,13 @@ import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 from distributed import Client
 from railtwin.bag import BagWriter
-from railtwin.blocks import AccelBlock
 from railtwin.topics import accel_topic, odom_topic
 
 from tests.railtwin.analysis.synth import LineSpec, run, steps
@@ -83,15 +82,7 @@ def write_bag(path: Path, i: int, *, accel: bool = True) -> None:
                 continue
             w.write_block(accel_topic('measured', b.location), b)
             if b.location == 'floor/mid':
-                twin = AccelBlock(
-                    stamp_ns=b.stamp_ns,
-                    location=b.location,
-                    sample_rate=b.sample_rate,
-                    first_sample_index=b.first_sample_index,
-                    channels=b.channels,
-                    axes=b.axes,
-                    samples=(0.8 * b.samples).astype(np.float32),
-                )
+                twin = replace(b, samples=(0.8 * b.samples).astype(np.float32))
                 w.write_block(accel_topic('sim', b.location), twin)
 
 

@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 import pytest
 from railtwin.bag import BagReader, BagWriter
-from railtwin.blocks import AccelBlock
 from railtwin.cli.main import main
 from railtwin.dynamics import build_model, load_preset, modal_analysis, rolling_radius
 from railtwin.topics import accel_topic, odom_topic
@@ -125,11 +124,8 @@ def _write_pair(tmp_path: Path) -> tuple[Path, Path]:
             b = ev.block
             assert b is not None
             bm.write_block(accel_topic('measured', b.location), b)
-            twin = AccelBlock(
-                stamp_ns=b.stamp_ns,
-                location=b.location,
-                sample_rate=b.sample_rate,
-                first_sample_index=b.first_sample_index,
+            twin = replace(
+                b,
                 channels=b.channels[1:],
                 axes=b.axes[1:],
                 samples=(0.8 * b.samples[:, 1:]).astype(np.float32),
@@ -234,17 +230,7 @@ def test_reference_run_table_dominant_frequencies(
     with BagReader(reference.path) as ref, BagWriter(twin) as out:
         for _, b in ref.blocks(['/measured/floor/mid/accel']):
             out.write_block(
-                accel_topic('sim', b.location),
-                AccelBlock(
-                    stamp_ns=b.stamp_ns,
-                    location=b.location,
-                    sample_rate=b.sample_rate,
-                    first_sample_index=b.first_sample_index,
-                    channels=b.channels,
-                    axes=b.axes,
-                    samples=(0.8 * b.samples).astype(np.float32),
-                    unavailable_channels=b.unavailable_channels,
-                ),
+                accel_topic('sim', b.location), replace(b, samples=(0.8 * b.samples).astype(np.float32))
             )
     argv = ['analyze', str(reference.path), '--against', str(twin), '--location', 'floor/mid', '--json']
     rows = [r for r in _json(capsys, argv)['comparison'] if r['channel'] == 33]

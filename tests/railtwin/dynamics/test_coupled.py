@@ -10,7 +10,7 @@ from railtwin.analysis.psdpeak import PsdPeak, response_psd_peak
 from railtwin.dynamics import default_excitation, load_preset
 from railtwin.dynamics.coupled import CoupledSimulator, CoupledSystem, Tables, frozen_modes
 from railtwin.dynamics.params import Preset
-from railtwin.errors import PresetError
+from railtwin.errors import PresetError, RailtwinError
 from railtwin.units import kmh_to_mps
 from scipy.integrate import solve_ivp
 
@@ -49,42 +49,25 @@ def test_rk4_stream_matches_solve_ivp_on_the_same_equations_across_a_span_entry(
     sim = CoupledSimulator.from_preset(preset)
     sim.step(1, V)  # the static start
     system = sim.system
-    assert sim._x is not None
-    x_slots = sim._x.copy()
     s0 = sim.distance
     n = 600  # 0.3 s: the leading tyre enters a new span (x = 20.55 m reaches 22 m at 0.12 s)
     top = math.floor((s0 + system.x.max()) / 22.0)
     assert math.floor((s0 + V * n / 2000 + system.x.max()) / 22.0) == top + 1
+    problem = sim.reference_problem(n, V)
+    spans = (problem.x0.size - 2 * system.n_dofs) // (2 * system.n_modes)
+    assert spans == top + 2 - math.floor((s0 + system.x.min()) / 22.0)  # the entered span too
     block = sim.step(n, V)
-    nv, nm, ns = system.n_dofs, system.n_modes, system.n_slots
-    first = math.floor((s0 + system.x.min()) / 22.0)
-    spans = top + 2 - first
-    nb = spans * nm
-    x0 = np.zeros(2 * nv + 2 * nb)
-    x0[: 2 * nv] = x_slots[: 2 * nv]
-    for k in range(first, top + 1):
-        src, dst = (k % ns) * nm, (k - first) * nm
-        x0[2 * nv + dst : 2 * nv + dst + nm] = x_slots[2 * nv + src : 2 * nv + src + nm]
-    h = 1 / 2000
-    ts = np.arange(n + 1) * h
-    r, rd = sim.inputs(s0 + V * ts, np.full(n + 1, V))
-
-    def rhs(t: float, x: np.ndarray) -> np.ndarray:
-        j = min(int(t / h), n - 1)
-        w = t / h - j
-        return system.reference_derivative(
-            x,
-            s0 + V * t,
-            V,
-            r=(1 - w) * r[j] + w * r[j + 1],
-            rd=(1 - w) * rd[j] + w * rd[j + 1],
-            first_span=first,
-        )
-
-    sol = solve_ivp(rhs, (0, n * h), x0, t_eval=ts[1:], rtol=1e-9, atol=1e-13, max_step=2 * h)
-    qdd = np.array([rhs(t, sol.y[:, i])[nv : 2 * nv] for i, t in enumerate(ts[1:])])
-    ref = qdd @ system.model.output_matrix().T
+    ts = problem.t
+    sol = solve_ivp(
+        problem.rhs, (0, ts[-1]), problem.x0, t_eval=ts[1:], rtol=1e-9, atol=1e-13, max_step=2 * ts[1]
+    )
+    ref = problem.outputs(sol.y)
     np.testing.assert_allclose(block.accel, ref, rtol=0, atol=1e-3 * np.max(np.abs(ref)))
+
+
+def test_the_reference_problem_needs_a_streamed_state() -> None:
+    with pytest.raises(RailtwinError, match='step once first'):
+        CoupledSimulator.from_preset(_preset()).reference_problem(10, V)
 
 
 def test_block_splits_give_the_same_samples() -> None:

@@ -60,6 +60,26 @@ class AccelBlock:
             msg = f'block of {self.location}: first sample index {self.first_sample_index} < 0'
             raise RailtwinError(msg)
 
+    @classmethod
+    def in_stream(
+        cls,
+        start_ns: int,
+        sample_rate: float,
+        first_sample_index: int,
+        location: str,
+        columns: tuple[tuple[int, ...], tuple[Axis, ...]],
+        *,
+        samples: npt.ArrayLike,
+    ) -> AccelBlock:
+        """The block from sample ``first_sample_index`` on of a stream whose sample 0 is at ``start_ns``.
+
+        ``columns`` are the (channels, axes) of the location (:func:`railtwin.layout.columns_of`).
+        Its stamp is that sample's (:func:`sample_stamp_ns`); the samples are stored as float32.
+        """
+        stamp = sample_stamp_ns(start_ns, first_sample_index, sample_rate)
+        values = np.asarray(samples, dtype=np.float32)
+        return cls(stamp, location, sample_rate, first_sample_index, *columns, values)
+
     @property
     def n_samples(self) -> int:
         """Number of samples (rows)."""

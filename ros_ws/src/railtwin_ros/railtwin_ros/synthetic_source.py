@@ -104,16 +104,9 @@ class SyntheticSource(Node):
         wave = (self._amp * np.sin(2 * np.pi * self._freq * t)).astype(np.float32)
         stamp = sample_stamp_ns(self._start_ns, idx, self._rate_hz)
         for loc, pub in self._pubs.items():
-            chans, axes = self._columns[loc]
-            block = AccelBlock(
-                stamp_ns=stamp,
-                location=loc,
-                sample_rate=self._rate_hz,
-                first_sample_index=idx,
-                channels=chans,
-                axes=axes,
-                samples=np.repeat(wave[:, None], len(chans), axis=1),
-            )
+            columns = self._columns[loc]
+            samples = np.repeat(wave[:, None], len(columns[0]), axis=1)
+            block = AccelBlock.in_stream(self._start_ns, self._rate_hz, idx, loc, columns, samples=samples)
             pub.publish(block_to_msg(block))
         self._odom.publish(odom_to_msg(OdomSample(stamp, self._speed * idx / self._rate_hz, self._speed)))
         self._index = idx + n

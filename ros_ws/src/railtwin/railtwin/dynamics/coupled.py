@@ -49,7 +49,7 @@ stiffness (the joint is a shape in the profile), the mass of the tyres (in the b
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -518,6 +518,74 @@ class CoupledSimulator(BlockStream):
         span, phi, _ = new.shapes(*here)
         self._x = new.static_state(span[0], phi[0], self.inputs(*here)[0][0])
         self._top = int(span[0].max())
+
+    def reference_problem(self, n_samples: int, speed: float) -> ReferenceProblem:
+        """The next ``n_samples`` at a constant ``speed`` as an initial-value problem (validation).
+
+        The equations of :meth:`CoupledSystem.reference_derivative` (dense numpy, one state per
+        span from the rearmost loaded span to the foremost the run reaches, in place of the
+        reused slots), from the state the next block starts from, with the track inputs of the
+        samples (where the RK4 stages lie), linear in between for a general integrator's own
+        stages (``scipy.integrate.solve_ivp``). Call it before the :meth:`step` it checks.
+        """
+        if self._x is None:
+            msg = 'the reference problem starts from a streamed state: step once first'
+            raise RailtwinError(msg)
+        system = self.system
+        nv, nm, ns = system.n_dofs, system.n_modes, system.n_slots
+        s0, h = self._distance, self._h
+        length = system.beam.span if system.beam is not None else 1.0
+        first_span = math.floor((s0 + system.x.min()) / length)
+        last_span = math.floor((s0 + speed * n_samples * h + system.x.max()) / length)
+        nb = (last_span - first_span + 1) * nm
+        x0 = np.zeros(2 * nv + 2 * nb)
+        x0[: 2 * nv] = self._x[: 2 * nv]
+        nb_slots = ns * nm
+        for k in range(first_span, math.floor((s0 + system.x.max()) / length) + 1):
+            src, dst = 2 * nv + (k % ns) * nm, 2 * nv + (k - first_span) * nm
+            x0[dst : dst + nm] = self._x[src : src + nm]  # displacements, then rates
+            x0[dst + nb : dst + nb + nm] = self._x[src + nb_slots : src + nb_slots + nm]
+        t = np.arange(n_samples + 1) * h
+        r, rd = self.inputs(s0 + speed * t, np.full(n_samples + 1, speed))
+
+        def rhs(time: float, x: FloatArray) -> FloatArray:
+            j = min(int(time / h), n_samples - 1)
+            w = time / h - j
+            return system.reference_derivative(
+                x,
+                s0 + speed * time,
+                speed,
+                r=(1 - w) * r[j] + w * r[j + 1],
+                rd=(1 - w) * rd[j] + w * rd[j + 1],
+                first_span=first_span,
+            )
+
+        return ReferenceProblem(rhs, x0, t, system.n_dofs, self._S)
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceProblem:
+    """The coupled equations over one stretch as an initial-value problem.
+
+    Attributes:
+        rhs: The state derivative ``rhs(t, x)`` (t from 0 at the state ``x0``).
+        x0: The initial state (one state per span, see :meth:`CoupledSystem.reference_derivative`).
+        t: Times of the stretch's samples (s), ``t[0] = 0`` the initial state's.
+        n_dofs: Vehicle degrees of freedom (the first of the state).
+        output_matrix: Vehicle accelerations to the output columns.
+    """
+
+    rhs: Callable[[float, FloatArray], FloatArray]
+    x0: FloatArray
+    t: FloatArray
+    n_dofs: int
+    output_matrix: FloatArray
+
+    def outputs(self, states: FloatArray) -> FloatArray:
+        """The output accelerations (samples, outputs) of the states at ``t[1:]`` (state, sample)."""
+        nv = self.n_dofs
+        qdd = np.array([self.rhs(t, states[:, i])[nv : 2 * nv] for i, t in enumerate(self.t[1:])])
+        return qdd @ self.output_matrix.T
 
 
 def _plan(first_interval: int, count: int) -> tuple[IntArray, list[int]]:
