@@ -157,16 +157,20 @@ def run_steps(  # noqa: PLR0917, C901, PLR0912, PLR0915  # the compiled loop tak
     def der(xx: FloatArray, p: int, out: FloatArray) -> None:
         _derivative(xx, p, out, system, f)
 
+    def record(row: int, state: FloatArray, rate: FloatArray, force: FloatArray) -> None:
+        """Sample ``row``: the train accelerations (of the state's derivative), state, loads."""
+        for a in range(nv):
+            acc[row, a] = rate[nv + a]
+        if keep:
+            states[row] = state
+        if want_loads:
+            for i in range(nc):
+                loads[row, i] = P[i] + force[i]
+
     row = 0
     der(x, 0, k1)
     if first_out:
-        for a in range(nv):
-            acc[0, a] = k1[nv + a]
-        if keep:
-            states[0] = x
-        if want_loads:
-            for i in range(nc):
-                loads[0, i] = P[i] + f[i]
+        record(0, x, k1, f)
         row = 1
     j = 0
     for k in range(step_len.size):
@@ -198,23 +202,11 @@ def run_steps(  # noqa: PLR0917, C901, PLR0912, PLR0915  # the compiled loop tak
             for a in range(n):
                 tmp[a] = 0.5 * (x[a] + k4[a]) + (H / 8.0) * (k1[a] - k2[a])
             der(tmp, j + 1, k3)
-            for a in range(nv):
-                acc[row, a] = k3[nv + a]
-            if keep:
-                states[row] = tmp
-            if want_loads:
-                for i in range(nc):
-                    loads[row, i] = P[i] + f[i]
+            record(row, tmp, k3, f)
             row += 1
         for a in range(n):
             x[a] = k4[a]
             k1[a] = k2[a]
-        for a in range(nv):
-            acc[row, a] = k1[nv + a]
-        if keep:
-            states[row] = x
-        if want_loads:
-            for i in range(nc):
-                loads[row, i] = P[i] + f_end[i]
+        record(row, x, k1, f_end)
         row += 1
         j += span
