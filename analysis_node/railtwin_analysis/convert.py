@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 from railtwin.analysis.compare import ComparisonRow
 from railtwin.analysis.findings import Finding
@@ -11,25 +14,33 @@ from railtwin_msgs.msg import Detection, Spectrum
 from railtwin_ros.convert import time_msg
 
 
+def _fill(msg: Any, record: object, kind: Callable[[Any], Any], *names: str) -> None:
+    """``msg.<name> = kind(record.<name>)`` for the message fields named as the record's."""
+    for name in names:
+        setattr(msg, name, kind(getattr(record, name)))
+
+
 def spectrum_msg(s: ChannelSpectrum) -> Spectrum:
     """A ``Spectrum`` message of one channel's window."""
     msg = Spectrum()
     msg.header.stamp = time_msg(s.stamp_ns)
     msg.header.frame_id = s.location
-    msg.source = s.source
     msg.channel = int(s.channel)
-    msg.axis = s.axis
-    msg.window_length = float(s.window_length)
-    msg.frequency_resolution = float(s.frequency_resolution)
-    msg.speed = float(s.speed)
     msg.decimated = bool(s.decimated)
-    msg.frequencies = np.asarray(s.frequencies, dtype=np.float32)
-    msg.psd = np.asarray(s.psd, dtype=np.float32)
-    msg.amplitude = np.asarray(s.amplitude, dtype=np.float32)
-    msg.dominant_frequency = float(s.dominant_frequency)
-    msg.dominant_amplitude = float(s.dominant_amplitude)
-    msg.wavelength = float(s.wavelength)
-    msg.rms = float(s.rms)
+    _fill(msg, s, str, 'source', 'axis')
+    _fill(msg, s, _float32_array, 'frequencies', 'psd', 'amplitude')
+    _fill(
+        msg,
+        s,
+        float,
+        'window_length',
+        'frequency_resolution',
+        'speed',
+        'dominant_frequency',
+        'dominant_amplitude',
+        'wavelength',
+        'rms',
+    )
     return msg
 
 
@@ -39,39 +50,47 @@ def detection_msg(f: Finding) -> Detection:
     msg.header.stamp = time_msg(f.stamp_ns)
     msg.kind = f.kind_code
     msg.kind_name = f.kind
-    msg.label = f.label
     msg.state = f.state_code
-    msg.source = f.source
-    msg.frequency = float(f.frequency)
-    msg.wavelength = float(f.wavelength)
-    msg.order = float(f.order)
-    msg.speed_min = float(f.speed_min)
-    msg.speed_max = float(f.speed_max)
     msg.channels = np.asarray(f.channels, dtype=np.uint16)
-    msg.confidence = float(f.confidence)
     msg.evidence_windows = int(f.evidence_windows)
-    msg.mode_kind = f.mode_kind
-    msg.mode_frequency = float(f.mode_frequency)
-    msg.summary = f.summary
+    _fill(msg, f, str, 'label', 'source', 'mode_kind', 'summary')
+    _fill(
+        msg,
+        f,
+        float,
+        'frequency',
+        'wavelength',
+        'order',
+        'speed_min',
+        'speed_max',
+        'confidence',
+        'mode_frequency',
+    )
     return msg
 
 
 def row_msg(r: ComparisonRow) -> RowMsg:
-    """A ``ComparisonRow`` message."""
+    """A ``ComparisonRow`` message (its fields are named as the row's)."""
     msg = RowMsg()
-    msg.channel = int(r.channel)
-    msg.location = r.location
-    msg.axis = r.axis
-    msg.speed_low = float(r.speed_low)
-    msg.speed_high = float(r.speed_high)
-    msg.measured_dominant_frequency = float(r.measured_dominant_frequency)
-    msg.twin_dominant_frequency = float(r.twin_dominant_frequency)
-    msg.frequency_difference = float(r.frequency_difference)
-    msg.amplitude_ratio = float(r.amplitude_ratio)
-    msg.measured_rms = float(r.measured_rms)
-    msg.twin_rms = float(r.twin_rms)
-    msg.rms_ratio = float(r.rms_ratio)
-    msg.coherence = float(r.coherence)
-    msg.windows = int(r.windows)
-    msg.status = r.status
+    _fill(msg, r, int, 'channel', 'windows')
+    _fill(msg, r, str, 'location', 'axis', 'status')
+    _fill(
+        msg,
+        r,
+        float,
+        'speed_low',
+        'speed_high',
+        'measured_dominant_frequency',
+        'twin_dominant_frequency',
+        'frequency_difference',
+        'amplitude_ratio',
+        'measured_rms',
+        'twin_rms',
+        'rms_ratio',
+        'coherence',
+    )
     return msg
+
+
+def _float32_array(values: Any) -> Any:
+    return np.asarray(values, dtype=np.float32)
