@@ -72,19 +72,12 @@ def _rosbags_raw(path: Path, blocks: list[tuple[str, int, bytes]]) -> float:
     return time.perf_counter() - started
 
 
-def _mcap_raw(path: Path, blocks: list[tuple[str, int, bytes]]) -> float:
+def _raw_write(sink: type[BagWriter | Recorder], path: Path, blocks: list[tuple[str, int, bytes]]) -> float:
+    """Wall time of writing the CDR blocks through the MCAP writer or the recorder."""
     started = time.perf_counter()
-    with BagWriter(path) as writer:
+    with sink(path) as writer:
         for topic, stamp, data in blocks:
             writer.write(topic, ACCEL_BLOCK_TYPE, stamp, data)
-    return time.perf_counter() - started
-
-
-def _recorder(path: Path, blocks: list[tuple[str, int, bytes]]) -> float:
-    started = time.perf_counter()
-    with Recorder(path) as rec:
-        for topic, stamp, data in blocks:
-            rec.write(topic, ACCEL_BLOCK_TYPE, stamp, data)
     return time.perf_counter() - started
 
 
@@ -117,8 +110,8 @@ def run_bag_benchmark(seconds: float = SECONDS) -> dict[str, Any]:
         import_table(table, tmp / 'array_bag', layout, ImportOptions())
         array_wall = time.perf_counter() - started
         raw_wall = _rosbags_raw(tmp / 'raw_rosbags', blocks)
-        mcap_wall = _mcap_raw(tmp / 'raw_mcap', blocks)
-        rec_wall = _recorder(tmp / 'recorder', blocks)
+        mcap_wall = _raw_write(BagWriter, tmp / 'raw_mcap', blocks)
+        rec_wall = _raw_write(Recorder, tmp / 'recorder', blocks)
         n = len(blocks)
         return {
             'data': f'SYNTHETIC noise, {seconds:g} s, {CHANNELS} channels at {RATE:g} Hz, blocks of {BLOCK}',
