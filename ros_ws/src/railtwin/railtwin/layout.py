@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Literal, get_args
 
 from railtwin.errors import LayoutError
+from railtwin.text import read_text_file
 
 Axis = Literal['x', 'y', 'z']
 AXES: tuple[Axis, ...] = get_args(Axis)
@@ -132,12 +133,7 @@ def load_layout(path: Path | str | None = None) -> Layout:
         text = resources.files('railtwin.data').joinpath(_BUNDLED).read_text(encoding='utf-8')
         return parse_layout(text, source=_BUNDLED)
     path = Path(path)
-    try:
-        text = path.read_text(encoding='utf-8')
-    except (OSError, UnicodeDecodeError) as err:
-        msg = f'{path}: cannot read layout file: {err}'
-        raise LayoutError(msg) from err
-    return parse_layout(text, source=str(path))
+    return parse_layout(read_text_file(path, 'layout file', LayoutError), source=str(path))
 
 
 def parse_layout(text: str, *, source: str) -> Layout:

@@ -8,6 +8,8 @@ is part of a message.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 #: Longest piece of file content echoed in one message (characters).
 ECHO_LIMIT = 60
 
@@ -35,3 +37,15 @@ def printable(text: str | bytes, limit: int | None = ECHO_LIMIT) -> str:
     if limit is not None and len(safe) > limit:
         return f'{safe[: max(limit - 3, 0)]}... ({len(text)} characters)'
     return safe
+
+
+def read_text_file(path: Path, what: str, error: type[Exception]) -> str:
+    """The UTF-8 text of a file; an unreadable or undecodable one raises ``error``.
+
+    The message is one line: ``<path>: cannot read <what>: <reason>``.
+    """
+    try:
+        return path.read_text(encoding='utf-8')
+    except (OSError, UnicodeDecodeError) as err:
+        msg = f'{path}: cannot read {what}: {err}'
+        raise error(msg) from err

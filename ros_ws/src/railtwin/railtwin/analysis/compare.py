@@ -36,6 +36,7 @@ import numpy.typing as npt
 
 from railtwin.analysis.spectra import F64, dominant
 from railtwin.analysis.window import WindowResult
+from railtwin.records import PlainRecord
 
 #: Band index of the windows without a speed (no odometry).
 NO_SPEED_BAND = -1
@@ -53,7 +54,7 @@ RowStatus = Literal['ok', 'unpaired', 'not_modelled', 'too_few_windows', 'low_co
 
 
 @dataclass(frozen=True)
-class ComparisonRow:
+class ComparisonRow(PlainRecord):
     """One channel in one speed band (ComparisonRow.msg, plus ``modelled``).
 
     Attributes:
@@ -95,10 +96,6 @@ class ComparisonRow:
     windows: int
     twin_windows: int
     status: RowStatus = 'ok'
-
-    def as_dict(self) -> dict[str, object]:
-        """Plain record for JSON."""
-        return dict(vars(self))
 
 
 @dataclass

@@ -45,6 +45,7 @@ from railtwin.dynamics.scenarios import axle_names, default_excitation
 from railtwin.dynamics.simulate import Simulator
 from railtwin.dynamics.vehicles import build_model
 from railtwin.errors import RailtwinError
+from railtwin.records import PlainRecord
 from railtwin.units import kmh_to_mps, mps_to_kmh
 
 #: Windows a speed bin needs to be a plateau row of the comparison (4 s).
@@ -64,7 +65,7 @@ Progress = Callable[[str], None]
 
 
 @dataclass(frozen=True)
-class Row:
+class Row(PlainRecord):
     """One channel in one speed bin: measured order 1 against the twin before and after.
 
     Attributes:
@@ -99,13 +100,9 @@ class Row:
     frequency_error_before: float
     frequency_error_after: float
 
-    def as_dict(self) -> dict[str, object]:
-        """Plain record for JSON."""
-        return dict(vars(self))
-
 
 @dataclass(frozen=True)
-class ResonanceSpeeds:
+class ResonanceSpeeds(PlainRecord):
     """Speed of the largest order-1 amplitude at one location (km/h).
 
     Attributes:
@@ -126,10 +123,6 @@ class ResonanceSpeeds:
     mode_hz: float
     mode_kind: str
     damping_ratio: float
-
-    def as_dict(self) -> dict[str, object]:
-        """Plain record for JSON."""
-        return dict(vars(self))
 
 
 @dataclass(frozen=True, eq=False)

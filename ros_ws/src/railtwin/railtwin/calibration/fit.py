@@ -39,6 +39,7 @@ from railtwin.dynamics.params import Preset
 from railtwin.dynamics.scenarios import WHEELS_PER_AXLE, axle_names
 from railtwin.dynamics.vehicles import build_model
 from railtwin.errors import RailtwinError
+from railtwin.records import PlainRecord
 
 #: Relative model error added to each bin's standard error (assumption, see module docstring).
 MODEL_ERROR = 0.05
@@ -66,7 +67,7 @@ GROUPINGS = ('axle', 'bogie', 'all')
 
 
 @dataclass(frozen=True)
-class Estimate:
+class Estimate(PlainRecord):
     """One fitted quantity.
 
     Attributes:
@@ -86,10 +87,6 @@ class Estimate:
     identified: bool
     prior: float
     reason: str = ''
-
-    def as_dict(self) -> dict[str, object]:
-        """Plain record for JSON."""
-        return dict(vars(self))
 
 
 @dataclass(frozen=True, eq=False)

@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Literal, NamedTuple, get_args
 
 from railtwin.errors import PresetError
+from railtwin.text import read_text_file
 
 Check = Literal['positive', 'nonnegative', 'ratio', 'flag', 'any']
 CHECKS: tuple[Check, ...] = get_args(Check)
@@ -321,10 +322,5 @@ def load_preset(name_or_path: str | Path, overrides: Mapping[str, Value] | Seque
         if not path.suffix and not path.exists():
             msg = f'unknown preset {text_name!r} (bundled: {", ".join(_bundled())})'
             raise PresetError(msg)
-        try:
-            text = path.read_text(encoding='utf-8')
-        except (OSError, UnicodeDecodeError) as err:
-            msg = f'{path}: cannot read preset file: {err}'
-            raise PresetError(msg) from err
-        preset = parse_preset(text, origin=str(path))
+        preset = parse_preset(read_text_file(path, 'preset file', PresetError), origin=str(path))
     return preset.with_overrides(overrides) if overrides else preset

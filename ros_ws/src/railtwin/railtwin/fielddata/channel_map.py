@@ -39,7 +39,7 @@ import yaml
 from railtwin.fielddata.errors import FieldDataError
 from railtwin.fielddata.table import DISTANCE, SPEED, TIME, channel_number
 from railtwin.layout import STANDARD_GRAVITY, Layout
-from railtwin.text import printable
+from railtwin.text import printable, read_text_file
 from railtwin.units import KMH_PER_MPS
 
 CHANNEL_UNITS = ('volts', 'mV', 'g', 'm/s2')
@@ -171,11 +171,7 @@ def load_map(path: Path | str) -> ChannelMap:
         FieldDataError: Unreadable file, unknown keys, bad values; the message names them.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding='utf-8')
-    except (OSError, UnicodeDecodeError) as err:
-        msg = f'{path}: cannot read the channel map: {err}'
-        raise FieldDataError(msg) from None
+    text = read_text_file(path, 'the channel map', FieldDataError)
     if path.suffix.lower() == '.csv':
         return _csv_map(path, text)
     try:
