@@ -19,7 +19,7 @@ Conventions (written down once):
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal, get_args
 
@@ -174,6 +174,23 @@ class Model:
     rolling_radius: float
     beam: BeamSpan | None = None
     notes: tuple[str, ...] = field(default=())
+
+    @classmethod
+    def assembled(
+        cls,
+        preset: Preset,
+        dofs: Sequence[Dof],
+        springs: Sequence[Spring],
+        contacts: Sequence[Contact],
+        outputs: tuple[OutputPoint, ...],
+        *,
+        rolling_radius: float,
+        beam: BeamSpan | None = None,
+        notes: tuple[str, ...] = (),
+    ) -> Model:
+        """The model of these parts, named after the preset, its matrices assembled (:func:`assemble`)."""
+        parts = (tuple(dofs), tuple(springs), tuple(contacts))
+        return cls(preset.name, preset, *parts, outputs, *assemble(*parts), rolling_radius, beam, notes)
 
     @property
     def dof_names(self) -> tuple[str, ...]:

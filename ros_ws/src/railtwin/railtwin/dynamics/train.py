@@ -26,7 +26,7 @@ The sensor outputs are those of the measured car.
 
 from __future__ import annotations
 
-from railtwin.dynamics.model import Contact, Dof, Model, OutputPoint, Point, Spring, assemble
+from railtwin.dynamics.model import Contact, Dof, Model, OutputPoint, Point, Spring
 from railtwin.dynamics.params import Preset
 from railtwin.dynamics.vehicles import build_straddle
 from railtwin.errors import PresetError
@@ -108,8 +108,6 @@ def build_train(preset: Preset) -> Model:
         OutputPoint(o.location, o.axis, _renamed(o.point, prefix), f'car {measured}: {o.description}')
         for o in car.outputs
     )
-    dof_t, spring_t, contact_t = tuple(dofs), tuple(springs), tuple(contacts)
-    M, C, K, Kw, Cw = assemble(dof_t, spring_t, contact_t)
     pitch = preset.value('coupler.stiffness') * arm**2
     notes = (
         (
@@ -117,18 +115,12 @@ def build_train(preset: Preset) -> Model:
             f'in pitch; sensors on car {measured}'
         ),
     )
-    return Model(
-        name=preset.name,
-        preset=preset,
-        dofs=dof_t,
-        springs=spring_t,
-        contacts=contact_t,
-        outputs=outputs,
-        M=M,
-        C=C,
-        K=K,
-        Kw=Kw,
-        Cw=Cw,
+    return Model.assembled(
+        preset,
+        dofs,
+        springs,
+        contacts,
+        outputs,
         rolling_radius=car.rolling_radius,
         beam=car.beam,
         notes=car.notes + notes,

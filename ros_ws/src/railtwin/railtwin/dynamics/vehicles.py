@@ -41,7 +41,6 @@ from railtwin.dynamics.model import (
     OutputPoint,
     Point,
     Spring,
-    assemble,
     body_point,
 )
 from railtwin.dynamics.params import Preset
@@ -355,23 +354,9 @@ def _finish(
     beam: BeamSpan | None = None,
     notes: tuple[str, ...] = (),
 ) -> Model:
-    dof_t, spring_t = tuple(dofs), tuple(springs)
-    M, C, K, Kw, Cw = assemble(dof_t, spring_t, contacts)
-    return Model(
-        name=preset.name,
-        preset=preset,
-        dofs=dof_t,
-        springs=spring_t,
-        contacts=contacts,
-        outputs=_outputs(sensors),
-        M=M,
-        C=C,
-        K=K,
-        Kw=Kw,
-        Cw=Cw,
-        rolling_radius=rolling_radius,
-        beam=beam,
-        notes=notes,
+    outputs = _outputs(sensors)
+    return Model.assembled(
+        preset, dofs, springs, contacts, outputs, rolling_radius=rolling_radius, beam=beam, notes=notes
     )
 
 
