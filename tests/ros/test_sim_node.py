@@ -45,6 +45,11 @@ def _record(ros: RosRun, out: Path, sources: list[str]) -> object:
     return ros.start('railtwin_ros', 'record', output=str(out), sources=sources)
 
 
+def _profile_twin(ros: RosRun, **params: object) -> subprocess.Popen[bytes]:
+    """sim_node on its own speed profile from the first block (no start delay)."""
+    return ros.start('railtwin_sim', 'sim_node', speed_source='profile', start_delay=0.0, **params)
+
+
 def _stop_recorder(ros: RosRun, proc: object, bag: Path, tmp_path: Path, expected: dict[str, int]) -> None:
     """Stop the recorder once its growing file holds the ``expected`` message counts (the last
     blocks may still be in flight when the twin ends; the recorder tells nothing until stopped)."""
@@ -59,15 +64,7 @@ def test_profile_run_publishes_13_continuous_streams_and_odometry(ros: RosRun, t
     recorder = _record(ros, bag, ['sim'])
     monitor = ros.start('railtwin_ros', 'topic_monitor', source='sim', expect_samples=4000, quiet=True)
     # The stream starts once the recorder and the monitor are matched on every topic.
-    sim = ros.start(
-        'railtwin_sim',
-        'sim_node',
-        speed_source='profile',
-        speed_kmh=20.0,
-        duration=2.0,
-        start_delay=0.0,
-        min_subscribers=2,
-    )
+    sim = _profile_twin(ros, speed_kmh=20.0, duration=2.0, min_subscribers=2)
     ros.finish(sim, timeout=60)
     summary = last_json(ros.finish(monitor))
     _stop_recorder(ros, recorder, bag, tmp_path, {'/sim/floor/mid/accel': 20, '/sim/odom': 20})
@@ -96,16 +93,7 @@ def test_the_straddle_preset_runs_the_coupled_train_through_sim_node(ros: RosRun
 
     bag = tmp_path / 'sim'
     recorder = _record(ros, bag, ['sim'])
-    sim = ros.start(
-        'railtwin_sim',
-        'sim_node',
-        preset='straddle_monorail',
-        speed_source='profile',
-        speed_kmh=43.0,
-        duration=2.0,
-        start_delay=0.0,
-        min_subscribers=1,
-    )
+    sim = _profile_twin(ros, preset='straddle_monorail', speed_kmh=43.0, duration=2.0, min_subscribers=1)
     ros.finish(sim, timeout=120)
     _stop_recorder(ros, recorder, bag, tmp_path, {'/sim/bogie1/frame/accel': 20})
     with BagReader(bag) as reader:
@@ -159,14 +147,7 @@ def test_twin_follows_a_replay_in_lock_step_on_the_recorded_timeline(ros: RosRun
 
 @pytest.mark.ros
 def test_the_twin_holds_its_stream_until_every_topic_has_a_subscriber(ros: RosRun) -> None:
-    sim = ros.start(
-        'railtwin_sim',
-        'sim_node',
-        speed_source='profile',
-        duration=1.0,
-        start_delay=0.0,
-        min_subscribers=1,
-    )
+    sim = _profile_twin(ros, duration=1.0, min_subscribers=1)
     _wait_for_line(sim, 'twin suspended_monorail')  # set up: without the gate it would publish now
     assert sim.poll() is None
     monitor = ros.start('railtwin_ros', 'topic_monitor', source='sim', expect_samples=2000, quiet=True)
@@ -180,15 +161,7 @@ def test_the_twin_holds_its_stream_until_every_topic_has_a_subscriber(ros: RosRu
 
 @pytest.mark.ros
 def test_the_twin_starts_anyway_when_its_subscribers_never_come(ros: RosRun) -> None:
-    sim = ros.start(
-        'railtwin_sim',
-        'sim_node',
-        speed_source='profile',
-        duration=0.5,
-        start_delay=0.0,
-        min_subscribers=3,
-        wait_timeout=1.0,
-    )
+    sim = _profile_twin(ros, duration=0.5, min_subscribers=3, wait_timeout=1.0)
     out = ros.finish(sim, timeout=30)
     assert 'too few subscribers on /sim/' in out
     assert '(0 of 3)' in out
@@ -403,15 +376,12 @@ def test_nonlinear_preset_publishes_its_lateral_channels(ros: RosRun, tmp_path: 
     bag = tmp_path / 'sim'
     recorder = _record(ros, bag, ['sim'])
     monitor = ros.start('railtwin_ros', 'topic_monitor', source='sim', expect_samples=3000, quiet=True)
-    sim = ros.start(
-        'railtwin_sim',
-        'sim_node',
+    sim = _profile_twin(
+        ros,
         preset='micro_suspended_monorail',
         set=['route.start=0.5'],
-        speed_source='profile',
         speed_kmh=15.0,
         duration=1.5,
-        start_delay=0.0,
         min_subscribers=2,
     )
     # Generous bounds that only catch hangs: a fresh install tree compiles the engine's kernel
