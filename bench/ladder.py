@@ -30,21 +30,22 @@ def climb(
 ) -> dict[str, Any]:
     """Run the ladder; ``trial(rate)`` returns a dict with a boolean ``passed``."""
     trials: list[dict[str, Any]] = []
+
+    def passes(rung: float) -> bool:
+        trials.append(trial(rung))
+        return bool(trials[-1]['passed'])
+
     best, failed = 0.0, math.inf
     rate = start
     while rate <= ceiling:
-        result = trial(rate)
-        trials.append(result)
-        if not result['passed']:
+        if not passes(rate):
             failed = rate
             break
         best = rate
         rate *= 2.0
     rate = start / 2.0
     while best == 0 and rate >= start / 2.0**DESCENT:  # the first rung failed: halve until one passes
-        result = trial(rate)
-        trials.append(result)
-        if result['passed']:
+        if passes(rate):
             best = rate
         else:
             failed = rate
@@ -53,9 +54,7 @@ def climb(
         ratio = failed / best
         for k in range(1, REFINE + 1):
             rung = round(best * ratio ** (k / (REFINE + 1)), 3)
-            result = trial(rung)
-            trials.append(result)
-            if not result['passed']:
+            if not passes(rung):
                 failed = rung
                 break
             best = rung

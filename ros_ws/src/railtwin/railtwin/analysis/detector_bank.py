@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 from railtwin.analysis.candidates import WavelengthCandidate
 from railtwin.analysis.config import BandConfig, DetectorConfig
@@ -91,25 +92,20 @@ class DetectorBank:
         state.evaluated_ns[band.name] = now_ns
         records = store.records()
         cfg = self.cfg
+        lines = partial(
+            find_lines,
+            records,
+            tolerance=cfg.line_tolerance,
+            min_windows=band.min_evidence_windows,
+            min_speed=cfg.min_speed,
+        )
         ctx = Context.build(
             source=source,
             band=band.name,
             now_ns=now_ns,
             records=records,
-            speed_lines=find_lines(
-                records,
-                'speed',
-                tolerance=cfg.line_tolerance,
-                min_windows=band.min_evidence_windows,
-                min_speed=cfg.min_speed,
-            ),
-            fixed_lines=find_lines(
-                records,
-                'fixed',
-                tolerance=cfg.line_tolerance,
-                min_windows=band.min_evidence_windows,
-                min_speed=cfg.min_speed,
-            ),
+            speed_lines=lines('speed'),
+            fixed_lines=lines('fixed'),
             min_windows=band.min_evidence_windows,
             rolling_radius=self.rolling_radius,
             cfg=cfg,

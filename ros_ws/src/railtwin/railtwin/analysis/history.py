@@ -121,10 +121,7 @@ class TimeHistory:
         env = self._env.get((source, location))
         if env is None or not env.n:
             return None
-        n = np.asarray(env.n, dtype=np.float64)
-        keep = n > 0
-        origin = self.origin_ns or env.start_ns
-        t = (env.start_ns - origin + np.arange(n.size) * env.bucket_ns) / NS_PER_S
+        t, n, keep = self._buckets(env)
         rms = np.sqrt(np.asarray(env.sq)[keep] / n[keep, None])
         return Envelope(env.channels, t[keep], np.asarray(env.lo)[keep], np.asarray(env.hi)[keep], rms)
 
@@ -133,11 +130,14 @@ class TimeHistory:
         tr = self._speed.get(source)
         if tr is None or not tr.n:
             return None
-        n = np.asarray(tr.n, dtype=np.float64)
-        keep = n > 0
-        origin = self.origin_ns or tr.start_ns
-        t = (tr.start_ns - origin + np.arange(n.size) * tr.bucket_ns) / NS_PER_S
+        t, n, keep = self._buckets(tr)
         return t[keep], np.asarray(tr.total)[keep] / n[keep]
+
+    def _buckets(self, acc: _Envelope | _Trace) -> tuple[F64, F64, npt.NDArray[np.bool_]]:
+        """(start of every bucket (s since the run start), samples in it, which hold any)."""
+        n = np.asarray(acc.n, dtype=np.float64)
+        origin = self.origin_ns or acc.start_ns
+        return (acc.start_ns - origin + np.arange(n.size) * acc.bucket_ns) / NS_PER_S, n, n > 0
 
 
 def _extend(env: _Envelope, size: int) -> None:
