@@ -12,14 +12,7 @@ import math
 from pathlib import Path
 
 from railtwin.calibration import Calibration, calibrate, calibration_record, write_calibrated
-from railtwin.cli.common import (
-    add_command,
-    add_json_flag,
-    add_report_flag,
-    print_record,
-    print_table,
-    write_json_file,
-)
+from railtwin.cli.common import add_command, add_record_flags, print_record, print_table, write_json_file
 from railtwin.cli.progress import progress
 from railtwin.dynamics.params import load_preset
 from railtwin.errors import RailtwinError
@@ -50,8 +43,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default='magnitude',
         help='fit order amplitudes (default) or complex amplitudes (phases against the distance too)',
     )
-    add_report_flag(p, 'plots (measured vs twin over speed) and calibration.json')
-    add_json_flag(p)
+    add_record_flags(p, 'plots (measured vs twin over speed) and calibration.json')
     p.set_defaults(func=run)
 
 

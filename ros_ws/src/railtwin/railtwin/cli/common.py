@@ -44,9 +44,13 @@ def add_json_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--json', action='store_true', help='print machine-readable JSON on stdout')
 
 
-def add_report_flag(parser: argparse.ArgumentParser, what: str) -> None:
-    """Add ``--report DIR``: the folder the command writes ``what`` into."""
+def add_record_flags(parser: argparse.ArgumentParser, what: str) -> None:
+    """Add ``--report DIR`` (the folder the command writes ``what`` into) and ``--json``.
+
+    For the commands whose result is one record (:func:`print_record`, :func:`write_json_file`).
+    """
     parser.add_argument('--report', metavar='DIR', help=f'write {what}')
+    add_json_flag(parser)
 
 
 def write_json_file(directory: Path, name: str, record: object) -> Path:

@@ -10,8 +10,7 @@ from railtwin.campaign.studies import mapper
 from railtwin.cli.common import (
     add_cluster_flags,
     add_command,
-    add_json_flag,
-    add_report_flag,
+    add_record_flags,
     print_record,
     print_table,
     write_json_file,
@@ -29,9 +28,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('bag', metavar='BAG', help='recorded run whose speed history is used (/measured/odom)')
     p.add_argument('--preset', required=True, help='calibrated preset TOML (or a bundled preset name)')
     p.add_argument('--location', default='floor/mid', help='sensor location judged (default floor/mid)')
-    add_report_flag(p, 'mitigation.json (the ranking: every fix with its RMS and Wz along the run)')
     add_cluster_flags(p, 'the fixes')
-    add_json_flag(p)
+    add_record_flags(p, 'mitigation.json (the ranking: every fix with its RMS and Wz along the run)')
     p.set_defaults(func=run)
 
 
