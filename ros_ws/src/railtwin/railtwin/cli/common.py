@@ -18,14 +18,39 @@ from railtwin.text import printable
 Handler = Callable[[argparse.Namespace], int]
 
 
+def add_command(
+    sub: argparse._SubParsersAction[argparse.ArgumentParser], name: str, doc: str | None, summary: str
+) -> argparse.ArgumentParser:
+    """A subcommand's parser, ``summary`` its line in ``railtwin --help``.
+
+    The first line of ``doc`` (the command module's docstring) is the description of its own
+    ``--help``.
+    """
+    return sub.add_parser(name, help=summary, description=doc.splitlines()[0] if doc else None)
+
+
+def add_cluster_flags(parser: argparse.ArgumentParser, what: str) -> None:
+    """Add ``--scheduler`` and ``--workers``: where ``what`` is evaluated (default: this process)."""
+    parser.add_argument(
+        '--scheduler', metavar='tcp://HOST:PORT', help=f'evaluate {what} on this Dask scheduler'
+    )
+    parser.add_argument(
+        '--workers', type=int, metavar='N', help=f'evaluate {what} on a local Dask cluster of N workers'
+    )
+
+
 def add_json_flag(parser: argparse.ArgumentParser) -> None:
     """Add the ``--json`` flag every subcommand has."""
     parser.add_argument('--json', action='store_true', help='print machine-readable JSON on stdout')
 
 
-def add_report_flag(parser: argparse.ArgumentParser, what: str) -> None:
-    """Add ``--report DIR``: the folder the command writes ``what`` into."""
+def add_record_flags(parser: argparse.ArgumentParser, what: str) -> None:
+    """Add ``--report DIR`` (the folder the command writes ``what`` into) and ``--json``.
+
+    For the commands whose result is one record (:func:`print_record`, :func:`write_json_file`).
+    """
     parser.add_argument('--report', metavar='DIR', help=f'write {what}')
+    add_json_flag(parser)
 
 
 def write_json_file(directory: Path, name: str, record: object) -> Path:
