@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from railtwin.bag.typestore import typestore
 from railtwin.blocks import AccelBlock, stamp_from_parts, stamp_parts
@@ -48,24 +49,54 @@ def block_from_msg(msg: Any, *, topic: str = '') -> AccelBlock:
     Raises:
         BagError: The message is not self-consistent; the topic is named.
     """
-    channels = tuple(int(c) for c in msg.channels)
-    axes = tuple(str(a) for a in msg.axes)
-    bad = [a for a in axes if a not in AXES]
-    if bad:
-        raise BagError(f'{topic}: block has unknown axis labels {bad}')
-    flat = np.asarray(msg.samples, dtype=np.float32)
-    n_cols = len(channels)
-    if n_cols == 0 or flat.size % n_cols:
-        raise BagError(f'{topic}: {flat.size} samples do not fill {n_cols} columns')
-    return AccelBlock(
+    return block_from_fields(
         stamp_ns=stamp_to_ns(msg.header.stamp),
         location=str(msg.header.frame_id),
         sample_rate=float(msg.sample_rate),
         first_sample_index=int(msg.first_sample_index),
+        channels=tuple(int(c) for c in msg.channels),
+        axes=tuple(str(a) for a in msg.axes),
+        unavailable=tuple(int(c) for c in msg.unavailable_channels),
+        flat=np.asarray(msg.samples, dtype=np.float32),
+        topic=topic,
+    )
+
+
+def block_from_fields(
+    *,
+    stamp_ns: int,
+    location: str,
+    sample_rate: float,
+    first_sample_index: int,
+    channels: tuple[int, ...],
+    axes: tuple[str, ...],
+    unavailable: tuple[int, ...],
+    flat: npt.NDArray[np.float32],
+    topic: str = '',
+) -> AccelBlock:
+    """The block of an ``AccelBlock`` message's fields, checked as :func:`block_from_msg` does.
+
+    Both decoders (rosbags' and :func:`railtwin.bag.cdr_block.decode_block`) end here, so
+    that a message is refused for the same reasons whichever decoded it.
+
+    Raises:
+        BagError: The fields are not self-consistent; the topic is named.
+    """
+    bad = [a for a in axes if a not in AXES]
+    if bad:
+        raise BagError(f'{topic}: block has unknown axis labels {bad}')
+    n_cols = len(channels)
+    if n_cols == 0 or flat.size % n_cols:
+        raise BagError(f'{topic}: {flat.size} samples do not fill {n_cols} columns')
+    return AccelBlock(
+        stamp_ns=stamp_ns,
+        location=location,
+        sample_rate=sample_rate,
+        first_sample_index=first_sample_index,
         channels=channels,
         axes=axes,  # type: ignore[arg-type]  # checked against AXES above
         samples=flat.reshape(-1, n_cols),
-        unavailable_channels=tuple(int(c) for c in msg.unavailable_channels),
+        unavailable_channels=unavailable,
     )
 
 

@@ -38,7 +38,9 @@ from rosbags.rosbag2 import ReaderError
 from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 from rosbags.typesys.base import TypesysError
 
-from railtwin.bag.codec import block_from_msg, odom_from_msg
+from railtwin.bag.cdr_block import decode_block
+from railtwin.bag.cdr_odom import decode_odom
+from railtwin.bag.codec import block_from_fields, block_from_msg, odom_from_msg
 from railtwin.bag.metadata import METADATA_NAME
 from railtwin.bag.typestore import typestore
 from railtwin.blocks import AccelBlock
@@ -453,31 +455,84 @@ class BagReader:
         """(topic, msgtype, receive time ns, message) in time order."""
         reader = self._require()
         for topic, msgtype, timestamp, raw in self.raw_messages(topics):
-            try:
-                msg = reader.deserialize(raw, msgtype)
-            except _READ_ERRORS as err:
-                text = f'{self.path}: cannot decode a {msgtype} message on {topic}: {err}'
-                raise BagError(text) from err
-            yield topic, msgtype, timestamp, msg
+            yield topic, msgtype, timestamp, self._deserialize(reader, raw, topic, msgtype)
+
+    def records(
+        self, topics: Iterable[str] | None = None, *, reference: bool = False
+    ) -> Iterator[tuple[str, str, int, AccelBlock | OdomSample]]:
+        """(topic, msgtype, receive time ns, block or odometry sample) in time order.
+
+        Every topic read must be ``AccelBlock`` or ``nav_msgs/Odometry``. Where the bag's
+        definition of the type is railtwin's (same type hash) the CDR bytes are decoded
+        straight into the block or sample (:mod:`railtwin.bag.cdr_block`,
+        :mod:`railtwin.bag.cdr_odom`); anything that decoder does not take, and every message
+        with ``reference``, goes through rosbags' deserializer, which gives the same records.
+
+        Raises:
+            BagError: A topic of another type, or a message that cannot be decoded.
+        """
+        reader = self._require()
+        names = list(self.topics) if topics is None else list(topics)
+        fast = {t: not reference and self._fast(t) for t in (ACCEL_BLOCK_TYPE, ODOMETRY_TYPE)}
+        for topic, msgtype, timestamp, raw in self.raw_messages(names):
+            where = f'{self.path}:{topic}'
+            record: AccelBlock | OdomSample | None = None
+            if msgtype == ACCEL_BLOCK_TYPE:
+                fields = decode_block(raw) if fast[msgtype] else None
+                if fields is not None:
+                    record = block_from_fields(**fields, topic=where)
+                else:
+                    record = block_from_msg(self._deserialize(reader, raw, topic, msgtype), topic=where)
+            elif msgtype == ODOMETRY_TYPE:
+                record = decode_odom(raw) if fast[msgtype] else None
+                if record is None:
+                    record = odom_from_msg(self._deserialize(reader, raw, topic, msgtype))
+            else:
+                text = f'{self.path}: topic {topic} is {msgtype}, not {ACCEL_BLOCK_TYPE} or {ODOMETRY_TYPE}'
+                raise BagError(text)
+            yield topic, msgtype, timestamp, record
+
+    def _fast(self, msgtype: str) -> bool:
+        """True when the bag defines ``msgtype`` as railtwin does (CDR, same type hash)."""
+        reader = self._require()
+        if not reader.is2:  # ROS 1 bytes are not CDR
+            return False
+        try:
+            return bool(reader.typestore.hash_rihs01(msgtype) == typestore().hash_rihs01(msgtype))
+        except (KeyError, TypesysError):
+            return False
+
+    def _deserialize(self, reader: AnyReader, raw: bytes, topic: str, msgtype: str) -> Any:
+        try:
+            return reader.deserialize(raw, msgtype)
+        except _READ_ERRORS as err:
+            text = f'{self.path}: cannot decode a {msgtype} message on {topic}: {err}'
+            raise BagError(text) from err
 
     def blocks(self, topics: Iterable[str] | None = None) -> Iterator[tuple[str, AccelBlock]]:
         """(topic, block) of every ``AccelBlock`` message, in time order."""
         names = (
             [t for t, ty in self.topics.items() if ty == ACCEL_BLOCK_TYPE] if topics is None else list(topics)
         )
-        for topic, msgtype, _, msg in self.messages(names):
-            if msgtype != ACCEL_BLOCK_TYPE:
-                text = f'{self.path}: topic {topic} is {msgtype}, not {ACCEL_BLOCK_TYPE}'
-                raise BagError(text)
-            yield topic, block_from_msg(msg, topic=f'{self.path}:{topic}')
+        for topic, _, _, record in self._typed(names, ACCEL_BLOCK_TYPE):
+            assert isinstance(record, AccelBlock)
+            yield topic, record
 
     def odometry(self, topic: str) -> Iterator[OdomSample]:
         """Odometry samples of one topic, in time order."""
-        for _, msgtype, _, msg in self.messages([topic]):
-            if msgtype != ODOMETRY_TYPE:
-                text = f'{self.path}: topic {topic} is {msgtype}, not {ODOMETRY_TYPE}'
+        for _, _, _, record in self._typed([topic], ODOMETRY_TYPE):
+            assert isinstance(record, OdomSample)
+            yield record
+
+    def _typed(
+        self, topics: list[str], msgtype: str
+    ) -> Iterator[tuple[str, str, int, AccelBlock | OdomSample]]:
+        """:meth:`records` of topics that must all be of ``msgtype``."""
+        for topic in topics:
+            if (held := self.topics.get(topic)) is not None and held != msgtype:
+                text = f'{self.path}: topic {topic} is {held}, not {msgtype}'
                 raise BagError(text)
-            yield odom_from_msg(msg)
+        return self.records(topics)
 
     def _require(self) -> AnyReader:
         if self._reader is None:

@@ -15,7 +15,6 @@ from collections.abc import Iterator
 from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
 
 from railtwin.analysis.config import (
     DEFAULT_TRACK_SPACINGS,
@@ -30,14 +29,14 @@ from railtwin.analysis.engine import Analyzer
 from railtwin.analysis.history import TimeHistory
 from railtwin.analysis.psdpeak import PeakCollector
 from railtwin.analysis.verdict import build_verdict
-from railtwin.bag.codec import block_from_msg, odom_from_msg
 from railtwin.bag.reader import BagReader
-from railtwin.blocks import NS_PER_S
+from railtwin.blocks import NS_PER_S, AccelBlock
 from railtwin.cli.common import add_json_flag, print_json, print_table
 from railtwin.cli.progress import progress
 from railtwin.errors import BagError, RailtwinError
 from railtwin.fielddata.importer import RATE_OVERRIDE_KEY
 from railtwin.layout import load_layout
+from railtwin.odometry import OdomSample
 from railtwin.report.fixes import Fix, ranked_fixes
 from railtwin.report.outcome import Outcome, is_synthetic, verdict_lines
 from railtwin.report.plots import PlotInput
@@ -229,9 +228,11 @@ def _measured_topics(reader: BagReader, args: argparse.Namespace) -> list[str]:
     return measured
 
 
-def _events(reader: BagReader, topics: list[str]) -> Iterator[tuple[int, str, str, Any]]:
-    for topic, msgtype, t, msg in reader.messages(topics):
-        yield t, topic, msgtype, msg
+def _events(
+    reader: BagReader, topics: list[str], *, reference: bool
+) -> Iterator[tuple[int, str, str, AccelBlock | OdomSample]]:
+    for topic, msgtype, t, record in reader.records(topics, reference=reference):
+        yield t, topic, msgtype, record
 
 
 def _config(args: argparse.Namespace) -> AnalysisConfig:
@@ -280,10 +281,12 @@ def run(args: argparse.Namespace) -> int:
     return _print(args, done.outcome, done.plots, done.peaks)
 
 
-def analyze(args: argparse.Namespace) -> Analysis:  # noqa: C901  # the command's one flow
+def analyze(args: argparse.Namespace, *, reference: bool = False) -> Analysis:  # noqa: C901  # one flow
     """The analysis of ``railtwin analyze`` (options as parsed), without printing anything.
 
-    ``railtwin campaign`` runs this same function on its workers, one bag per task.
+    ``railtwin campaign`` runs this same function on its workers, one bag per task. With
+    ``reference`` every message is decoded by rosbags instead of railtwin's CDR decoder (the
+    benchmark's baseline and the tests' reference; the results are the same).
     """
     layout = load_layout()
     for loc in [*args.location, *args.psd_peak]:
@@ -307,7 +310,7 @@ def analyze(args: argparse.Namespace) -> Analysis:  # noqa: C901  # the command'
         measured = _measured_topics(main, args)
         odom = odom_topic('measured')
         main_topics = measured + ([odom] if main.topics.get(odom) == ODOMETRY_TYPE else [])
-        streams = [_events(main, main_topics)]
+        streams = [_events(main, main_topics, reference=reference)]
         sim_reader = main
         if args.against:
             sim_reader = stack.enter_context(BagReader(args.against))
@@ -319,7 +322,7 @@ def analyze(args: argparse.Namespace) -> Analysis:  # noqa: C901  # the command'
         if sim_reader.topics.get(sim_odom) == ODOMETRY_TYPE:
             sim_topics = [*sim_topics, sim_odom]
         if sim_topics:
-            streams.append(_events(sim_reader, sim_topics))
+            streams.append(_events(sim_reader, sim_topics, reference=reference))
         if args.against:
             twin.description = f'{twin.description}; streams from {args.against}'
         elif sim_topics:
@@ -340,7 +343,7 @@ def analyze(args: argparse.Namespace) -> Analysis:  # noqa: C901  # the command'
 def _feed(
     analyzer: Analyzer,
     history: TimeHistory,
-    events: Iterator[tuple[int, str, str, Any]],
+    events: Iterator[tuple[int, str, str, AccelBlock | OdomSample]],
     total: int,
     args: argparse.Namespace,
     *,
@@ -348,14 +351,13 @@ def _feed(
 ) -> None:
     next_poll: int | None = None
     with progress(total, desc='analyze', unit='msg', enabled=None if not args.json else False) as bar:
-        for t, topic, msgtype, msg in events:
+        for t, topic, _, record in events:
             bar.update(1)
-            if msgtype == ODOMETRY_TYPE:
-                odom = odom_from_msg(msg)
-                analyzer.feed_odom(topic.strip('/').split('/')[0], odom)
-                history.add_odom(topic.strip('/').split('/')[0], odom)
+            if isinstance(record, OdomSample):
+                analyzer.feed_odom(topic.strip('/').split('/')[0], record)
+                history.add_odom(topic.strip('/').split('/')[0], record)
                 continue
-            block = block_from_msg(msg, topic=f'{args.bag}:{topic}')
+            block = record
             parsed = parse_accel_topic(topic)
             assert parsed is not None  # only block topics are read
             analyzer.feed_block(parsed[0], block)
