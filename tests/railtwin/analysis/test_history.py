@@ -47,3 +47,30 @@ def test_a_long_run_merges_buckets_and_keeps_the_extremes() -> None:
     assert env.t[1] - env.t[0] == 8.0
     assert env.hi[-1, 0] == 39.0
     assert env.lo[2, 0] == -1.0  # the dip at 17 s lies in the 16-24 s bucket
+
+
+def test_blocks_across_bucket_edges_with_nan_samples() -> None:
+    """Each bucket's min, max and RMS are those of its samples, whatever the block cut (synthetic)."""
+    fs, n, c = 1000.0, 70, 3  # 70-sample blocks: every block edge falls inside a 0.25 s bucket
+    rng = np.random.default_rng(4)
+    x = rng.standard_normal((40 * n, c))
+    x[rng.integers(0, x.shape[0], 30), rng.integers(0, c, 30)] = np.nan
+    hist = TimeHistory(bucket_s=0.25)
+    for i in range(40):
+        hist.add_block(
+            'measured',
+            AccelBlock(
+                stamp_ns=round(i * n / fs * 1e9), location='floor/mid', sample_rate=fs,
+                first_sample_index=i * n, channels=(31, 32, 33), axes=('x', 'y', 'z'),
+                samples=x[i * n : (i + 1) * n].astype(np.float32),
+            ),
+        )  # fmt: skip
+    env = hist.envelope('measured', 'floor/mid')
+    assert env is not None
+    x32 = x.astype(np.float32).astype(np.float64)
+    per = 250  # samples per bucket
+    buckets = [x32[k : k + per] for k in range(0, x32.shape[0], per)]
+    np.testing.assert_array_equal(env.lo, [np.nanmin(b, axis=0) for b in buckets])
+    np.testing.assert_array_equal(env.hi, [np.nanmax(b, axis=0) for b in buckets])
+    rms = [np.sqrt(np.nansum(b * b, axis=0) / b.shape[0]) for b in buckets]
+    np.testing.assert_allclose(env.rms, rms, rtol=1e-12)

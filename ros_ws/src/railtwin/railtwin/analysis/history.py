@@ -90,13 +90,26 @@ class TimeHistory:
         while (t[-1] - env.start_ns) // env.bucket_ns >= self._max:
             _merge_env(env)
         idx = ((t - env.start_ns) // env.bucket_ns).astype(np.int64)
-        _extend(env, int(idx.max()) + 1)
-        for b in np.unique(idx[idx >= 0]):
-            rows = x[idx == b]
-            env.lo[b] = np.fmin(env.lo[b], np.fmin.reduce(rows, axis=0))
-            env.hi[b] = np.fmax(env.hi[b], np.fmax.reduce(rows, axis=0))
-            env.sq[b] = env.sq[b] + np.nansum(rows * rows, axis=0)
-            env.n[b] += rows.shape[0]
+        if idx[0] < 0:  # samples before the run's origin are not shown
+            keep = idx >= 0
+            x, idx = x[keep], idx[keep]
+            if not idx.size:
+                return
+        _extend(env, int(idx[-1]) + 1)
+        # The samples' times increase: each bucket is one run of rows, reduced at once.
+        starts = np.flatnonzero(np.concatenate(([True], idx[1:] != idx[:-1])))
+        squares = x * x
+        if np.isnan(squares).any():
+            squares[np.isnan(squares)] = 0.0  # NaN samples count, but add nothing (nansum)
+        lo = np.fmin.reduceat(x, starts, axis=0)
+        hi = np.fmax.reduceat(x, starts, axis=0)
+        sq = np.add.reduceat(squares, starts, axis=0)
+        counts = np.diff(np.append(starts, idx.size)).tolist()
+        for k, b in enumerate(idx[starts].tolist()):
+            env.lo[b] = np.fmin(env.lo[b], lo[k])
+            env.hi[b] = np.fmax(env.hi[b], hi[k])
+            env.sq[b] = env.sq[b] + sq[k]
+            env.n[b] += counts[k]
 
     def add_odom(self, source: str, odom: OdomSample) -> None:
         """Add one speed sample."""
