@@ -222,3 +222,60 @@ def test_comparison_table_is_rebuilt_every_compare_interval_or_on_request() -> N
     rows = an.poll(force_comparison=True).comparison
     assert rows
     assert {r.channel for r in rows} == {31, 32, 33}
+
+
+def _two_source_run(an: Analyzer) -> tuple[list[object], list[tuple[str, int, str, float, float]]]:
+    """Feed a SYNTHETIC measured and twin run; the findings and the spectra of every poll."""
+    line = [LineSpec(0.3, wavelength=CIRC, locations={'floor/mid': 1.0, 'bogie1/axle1': 2.0})]
+    measured = list(run(12.0, ramp(10, 25, 12.0), line, seed=1))
+    twin = list(run(12.0, ramp(10, 25, 12.0), line, seed=2, source='sim', odometry=False))
+    findings: list[object] = []
+    spectra: list[tuple[str, int, str, float, float]] = []
+    next_poll = T0 + round(0.5e9)
+    for ev_m, ev_s in zip(measured, twin, strict=False):
+        for ev in (ev_m, ev_s):
+            if ev.odom is not None:
+                an.feed_odom(ev.source, ev.odom)
+            elif ev.block is not None:
+                an.feed_block(ev.source, ev.block)
+                if ev.block.stamp_ns >= next_poll:
+                    out = an.poll(ev.block.stamp_ns)
+                    findings.extend(f.as_dict() for f in out.findings)
+                    spectra.extend(
+                        (s.source, s.channel, s.band, s.dominant_frequency, s.speed) for s in out.spectra
+                    )
+                    next_poll += round(0.5e9)
+    return findings, spectra
+
+
+def test_windows_queued_until_the_poll_give_what_windows_analysed_at_once_give(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from railtwin.analysis import engine  # noqa: PLC0415  # its queue bound is patched
+
+    queued = Analyzer(rolling_radius=R)
+    got = _two_source_run(queued)
+    monkeypatch.setattr(engine, 'MAX_QUEUED', 1)  # every window analysed as soon as it is cut
+    at_once = Analyzer(rolling_radius=R)
+    want = _two_source_run(at_once)
+    assert got == want
+    assert [r.as_dict() for r in queued.comparison.rows()] == [r.as_dict() for r in at_once.comparison.rows()]
+    assert queued.quality() == at_once.quality()
+    # and the spectra found the line: order 1 of 0.263 m at the window's mean speed
+    last = [s for s in got[1] if s[0] == 'measured' and s[1] == 33 and s[2] == 'low'][-1]
+    assert last[3] == pytest.approx(last[4] / CIRC, rel=0.02)
+
+
+def test_views_read_between_polls_hold_every_window_fed() -> None:
+    an = Analyzer(rolling_radius=R)
+    for ev in run(
+        8.0, ramp(18, 18, 1.0), [LineSpec(0.3, wavelength=CIRC, locations=FLOOR)], locations=('floor/mid',)
+    ):
+        if ev.odom is not None:
+            an.feed_odom('measured', ev.odom)
+        elif ev.block is not None:
+            an.feed_block('measured', ev.block)
+    mean = an.views.mean_spectrum('measured', 'floor/mid', 'low')  # no poll: the queue is analysed
+    assert mean is not None
+    freqs, amp, _ = mean
+    assert freqs[int(np.argmax(amp[:, 2]))] == pytest.approx(kmh_to_mps(18) / CIRC, abs=0.25)

@@ -5,9 +5,11 @@ The same object serves a ROS node (a thin adapter feeds what arrives and publish
 nanoseconds in and out; ``poll(now_ns)`` takes the caller's clock only to tell STALE
 streams, everything else runs on the data's own stamps.
 
-Cost: one amplitude spectrum and one set of Welch segments per location, band and update,
-vectorised over the location's channels; the detectors run once per poll and band on a
-bounded record ring (see ``bench/analysis.py`` for the measured cost).
+Cost: one amplitude spectrum and one set of Welch segments per location, band and update.
+Windows are cut as blocks arrive and queued; at the next poll the queued windows of one band
+are transformed together, the channels of every location stacked in one FFT call (the cost of
+a window was mostly call overhead). The detectors run once per poll and band on a bounded
+record ring (see ``bench/analysis.py`` for the measured cost).
 """
 
 from __future__ import annotations
@@ -31,7 +33,13 @@ from railtwin.analysis.runviews import RunViewStore
 from railtwin.analysis.speed import SpeedTrack, WindowSpeed
 from railtwin.analysis.status import Status
 from railtwin.analysis.stream import LocationStream, QualityCounters
-from railtwin.analysis.window import ChannelSpectrum, WindowResult, analyse_window, channel_spectra
+from railtwin.analysis.window import (
+    ChannelSpectrum,
+    WindowInput,
+    WindowResult,
+    analyse_windows,
+    channel_spectra,
+)
 from railtwin.blocks import NS_PER_S, AccelBlock, ns_to_samples, samples_to_ns
 from railtwin.errors import RailtwinError
 from railtwin.layout import Layout, load_layout
@@ -40,6 +48,9 @@ from railtwin.topics import SOURCES
 
 #: A gap or a skipped window keeps a location at WARN for this long (s of data).
 WARN_HOLD_S = 10.0
+#: Windows queued before they are analysed even without a poll (bounded memory: 64 windows of
+#: 4 s of three channels at 2 kHz are 6 MB).
+MAX_QUEUED = 64
 
 
 @dataclass(frozen=True)
@@ -65,6 +76,15 @@ class AnalysisOutput:
     location_status: dict[str, Status]
     detector_status: dict[str, Status]
     root_causes: dict[str, RootCause]
+
+
+@dataclass(frozen=True)
+class _Queued:
+    source: str
+    location: str
+    band: BandConfig
+    sample_rate: float
+    window: WindowInput
 
 
 @dataclass
@@ -134,12 +154,12 @@ class Analyzer:
             (s, b.name): EvidenceStore(b.history_records or cap) for s in SOURCES for b in self.config.bands
         }
         self._pending: dict[tuple[str, str, str], WindowResult] = {}
-        #: The run-long views for the report (speed maps, RMS by speed, mean spectra).
-        self.views = RunViewStore(self.config)
+        self._views = RunViewStore(self.config)
+        self._queue: list[_Queued] = []
         self._latest_ns: dict[str, int] = {}
         self._sim_seen = False
         self._last_compare_ns: int | None = None
-        self.comparison = Comparison(self.config.compare_speed_band)
+        self._comparison = Comparison(self.config.compare_speed_band)
         self.bank = DetectorBank(
             self.config.detector,
             self._candidates,
@@ -206,7 +226,7 @@ class Analyzer:
         self._sim_seen = True
         if block.unavailable_channels:
             axes = {c.number: c.axis for c in self.layout.at(block.location)}
-            self.comparison.mark_unavailable(block.location, block.unavailable_channels, axes)
+            self._comparison.mark_unavailable(block.location, block.unavailable_channels, axes)
 
     def feed_odom(self, source: str, odom: OdomSample) -> None:
         """Take one odometry sample; a jump back in time resets the source."""
@@ -260,6 +280,7 @@ class Analyzer:
         got: tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]],
         end: int,
     ) -> None:
+        """Book a cut window and queue it; the spectra are computed in :meth:`_flush`."""
         s = st.stream
         x, bad = got
         n = x.shape[0]
@@ -271,28 +292,71 @@ class Analyzer:
             st.last_trouble_ns = end_ns
         if not valid.any():
             return
+        # The speed is taken now, from the odometry fed so far, as when analysed at once.
         speed = self._window_speed(source, start_ns, end_ns)
-        res = analyse_window(
+        window = WindowInput(
             x,
-            s.sample_rate,
-            band,
-            window=self.config.window,
-            valid=valid,
-            end_index=end,
-            start_ns=start_ns,
-            end_ns=end_ns,
-            speed=speed,
-            channels=s.channels,
-            axes=s.axes,
-            peak_snr=self.config.detector.peak_snr,
-            peak_count=self.config.detector.peaks_per_window if source in self.config.detect_sources else 0,
+            valid,
+            end,
+            start_ns,
+            end_ns,
+            speed,
+            s.channels,
+            s.axes,
+            peaks=source in self.config.detect_sources,
         )
-        self._pending[(source, location, band.name)] = res
-        steady = not speed.spread > self.config.detector.max_speed_spread  # NaN (no odometry) passes
+        self._queue.append(_Queued(source, location, band, s.sample_rate, window))
+        if len(self._queue) >= MAX_QUEUED:
+            self._flush()
+
+    def _flush(self) -> None:
+        """Analyse the queued windows, those of one band, length and rate together, in order.
+
+        Windows wait in the queue until the next poll (or until MAX_QUEUED of them wait), so
+        that the windows of every location that end at one instant are transformed in one call.
+        Nothing reads what they add (evidence, run views, comparison, spectra) before a poll.
+        """
+        if not self._queue:
+            return
+        queue, self._queue = self._queue, []
+        groups: dict[tuple[BandConfig, float, int], list[int]] = {}
+        for i, q in enumerate(queue):
+            groups.setdefault((q.band, q.sample_rate, q.window.x.shape[0]), []).append(i)
+        results: list[WindowResult | None] = [None] * len(queue)
+        for (band, fs, _), members in groups.items():
+            done = analyse_windows(
+                [queue[i].window for i in members],
+                fs,
+                band,
+                window=self.config.window,
+                peak_snr=self.config.detector.peak_snr,
+                peak_count=self.config.detector.peaks_per_window,
+            )
+            for i, res in zip(members, done, strict=True):
+                results[i] = res
+        for q, got in zip(queue, results, strict=True):
+            assert got is not None
+            self._add_result(q.source, q.location, got)
+
+    def _add_result(self, source: str, location: str, res: WindowResult) -> None:
+        self._pending[(source, location, res.band.name)] = res
+        steady = not res.speed.spread > self.config.detector.max_speed_spread  # NaN (no odometry) passes
         if source in self.config.detect_sources and steady:
-            self._stores[(source, band.name)].add(self._records(res, location))
-        self.views.add(source, location, res)
-        self.comparison.add(source, location, res)
+            self._stores[(source, res.band.name)].add(self._records(res, location))
+        self._views.add(source, location, res)
+        self._comparison.add(source, location, res)
+
+    @property
+    def views(self) -> RunViewStore:
+        """The run-long views for the report (speed maps, RMS by speed, mean spectra)."""
+        self._flush()
+        return self._views
+
+    @property
+    def comparison(self) -> Comparison:
+        """The measured-vs-twin comparison of the run so far."""
+        self._flush()
+        return self._comparison
 
     def _window_speed(self, source: str, start_ns: int, end_ns: int) -> WindowSpeed:
         track = self._speed[source]
@@ -318,7 +382,12 @@ class Analyzer:
     # -- output --------------------------------------------------------------------------
 
     def poll(
-        self, now_ns: int | None = None, *, full_spectra: bool = False, force_comparison: bool = False
+        self,
+        now_ns: int | None = None,
+        *,
+        full_spectra: bool = False,
+        force_comparison: bool = False,
+        with_spectra: bool = True,
     ) -> AnalysisOutput:
         """Spectra, changed findings, comparison and status since the last poll.
 
@@ -326,11 +395,14 @@ class Analyzer:
             now_ns: The caller's clock (ns), for STALE; default: the newest data stamp.
             full_spectra: Spectra with every line instead of decimated for viewers.
             force_comparison: Return the comparison table even before ``compare_every_s``.
+            with_spectra: False leaves the per-channel spectrum records out (``spectra`` is
+                empty): an offline analysis that publishes none need not build them.
         """
+        self._flush()
         now = now_ns if now_ns is not None else max(self._latest_ns.values(), default=0)
         viewer = None if full_spectra else self.config.viewer_lines
         spectra: list[ChannelSpectrum] = []
-        for (source, location, _), res in self._pending.items():
+        for (source, location, _), res in self._pending.items() if with_spectra else ():
             spectra.extend(channel_spectra(res, source, location, self.rolling_radius, viewer_lines=viewer))
         self._pending.clear()
         findings: list[Finding] = []
@@ -357,7 +429,7 @@ class Analyzer:
 
     def _comparison_rows(self, now: int, *, force: bool) -> tuple[ComparisonRow, ...]:
         """The table when it changed and ``compare_every_s`` has passed (or when forced)."""
-        if not (self._sim_seen and self.comparison.changed):
+        if not (self._sim_seen and self._comparison.changed):
             return ()
         due = (
             self._last_compare_ns is None
@@ -366,7 +438,7 @@ class Analyzer:
         if not (due or force):
             return ()
         self._last_compare_ns = now
-        return tuple(self.comparison.rows())
+        return tuple(self._comparison.rows())
 
     def _has_odometry(self) -> dict[str, bool]:
         anyone = any(len(t) for t in self._speed.values())
@@ -383,11 +455,13 @@ class Analyzer:
 
     def reset(self) -> None:
         """Forget all data and findings (configuration, modes and radius are kept)."""
+        self._flush()  # what was fed before is forgotten as if analysed at once
         self.resets += 1
         self._init_state()
 
     def _reset_source(self, source: str) -> None:
         """A jump back in time: forget the source's streams, odometry, evidence and findings."""
+        self._flush()
         self.resets += 1
         for key in [k for k in self._streams if k[0] == source]:
             del self._streams[key]
@@ -395,10 +469,10 @@ class Analyzer:
         for key, store in self._stores.items():
             if key[0] == source:
                 store.clear()
-        self.views.drop_source(source)
+        self._views.drop_source(source)
         self._latest_ns.pop(source, None)
         self.bank.reset_source(source)
-        self.comparison.clear()
+        self._comparison.clear()
 
     # -- run-long state (quality, findings, summary) --------------------------------------------------
 
@@ -419,7 +493,7 @@ class Analyzer:
         locations = self.layout.locations
 
         def profile(loc: int, wavelength: float) -> LineProfile | None:
-            smap = self.views.speed_map(source, locations[loc], band)
+            smap = self._views.speed_map(source, locations[loc], band)
             return smap.profile(wavelength) if smap is not None else None
 
         return profile
@@ -438,6 +512,7 @@ class Analyzer:
 
     def state_summary(self) -> dict[str, object]:
         """The engine's state as plain data (for diagnostics and JSON)."""
+        self._flush()
         return {
             'streams': {
                 f'/{s}/{loc}': {

@@ -10,6 +10,7 @@ segment resolution is coarser than the window's) when a spectrum is published.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,6 +87,33 @@ class WindowResult:
         return float(self.freqs[1] - self.freqs[0])
 
 
+@dataclass(frozen=True)
+class WindowInput:
+    """One window of one location to analyse (see :func:`analyse_windows`).
+
+    Attributes:
+        x: Samples (N, c) (m/s^2).
+        valid: Columns without bad samples.
+        end_index: Index of the sample after the window.
+        start_ns: Stamp of the first sample (ns).
+        end_ns: Stamp of the last sample (ns).
+        speed: Speed over the window.
+        channels: Channels (columns).
+        axes: Axis of each column.
+        peaks: True to find the strongest peaks of every valid column.
+    """
+
+    x: F32
+    valid: npt.NDArray[np.bool_]
+    end_index: int
+    start_ns: int
+    end_ns: int
+    speed: WindowSpeed
+    channels: tuple[int, ...]
+    axes: tuple[Axis, ...]
+    peaks: bool
+
+
 def analyse_window(
     x: F32,
     fs: float,
@@ -103,49 +131,83 @@ def analyse_window(
     peak_count: int,
 ) -> WindowResult:
     """Spectra, RMS, dominant lines and peaks of one window ``x`` (N, c) (m/s^2)."""
+    one = WindowInput(x, valid, end_index, start_ns, end_ns, speed, channels, axes, peak_count > 0)
+    return analyse_windows([one], fs, band, window=window, peak_snr=peak_snr, peak_count=peak_count)[0]
+
+
+def analyse_windows(
+    inputs: Sequence[WindowInput],
+    fs: float,
+    band: BandConfig,
+    *,
+    window: WindowType,
+    peak_snr: float,
+    peak_count: int,
+) -> list[WindowResult]:
+    """:func:`analyse_window` of several windows of one length, band and rate, in one pass.
+
+    Every step works column by column, so the columns of all the windows are stacked and
+    transformed together (one FFT call instead of one a window: the cost of a window is mostly
+    call overhead), then cut apart again; the results are those of one window at a time.
+    """
+    # The mean and the RMS one window at a time (BLAS sums a wider matrix in another order,
+    # which would make a window's numbers depend, in the last bits, on the windows beside it).
+    centred = [w.x - column_means(w.x)[None, :] for w in inputs]
+    rms = np.concatenate([np.sqrt(column_means(c * c).astype(np.float64)) for c in centred])
+    xm = centred[0] if len(inputs) == 1 else np.concatenate(centred, axis=1)
     nperseg = band.samples(band.segment_s, fs)
     noverlap = min(nperseg - 1, round(band.overlap * nperseg))
-    xm = x - column_means(x)[None, :]  # the window's mean, removed once for all spectra
     f_all, amp_all = amplitude_spectrum(xm, fs, window=window, centred=True)
     top = int(np.searchsorted(f_all, band.f_high, side='right')) + 2
-    freqs, amp = f_all[:top], np.ascontiguousarray(amp_all[:top])
+    freqs, amp = f_all[:top], amp_all[:top]
     spec = segment_fft(xm, nperseg=nperseg, noverlap=noverlap, window=window, detrend=False)
     seg_f_all = np.fft.rfftfreq(nperseg, 1.0 / fs).astype(np.float64)
     seg_top = int(np.searchsorted(seg_f_all, band.f_high, side='right')) + 2
     seg_lines = band_lines(seg_f_all, band.f_low, band.f_high)
     psd = psd_from_segments(spec[:, :seg_top], fs, nperseg, window)
-    rms = np.sqrt(column_means(xm * xm).astype(np.float64))
+    seg = spec[:, seg_lines, :]
     lines = band_lines(freqs, band.f_low, band.f_high)
     df = float(freqs[1] - freqs[0])
-    if peak_count > 0:
-        dom_f, dom_a, all_peaks = dominant_and_peaks(amp, df, lines, snr=peak_snr, count=peak_count)
-        peaks = [p if ok else None for p, ok in zip(all_peaks, valid, strict=True)]
-    else:  # a source the detectors do not look at
+    all_peaks: list[Peaks | None]
+    if peak_count > 0 and any(w.peaks for w in inputs):
+        dom_f, dom_a, found = dominant_and_peaks(amp, df, lines, snr=peak_snr, count=peak_count)
+        all_peaks = list(found)
+    else:  # no window of a source the detectors look at
         dom_f, dom_a = dominant_all(amp, df, lines)
-        peaks = [None] * len(channels)
-    dom_f[~valid] = math.nan
-    dom_a[~valid] = math.nan
-    return WindowResult(
-        band=band,
-        end_index=end_index,
-        start_ns=start_ns,
-        end_ns=end_ns,
-        speed=speed,
-        channels=channels,
-        axes=axes,
-        valid=valid,
-        freqs=freqs,
-        amp=amp,
-        psd_freqs=seg_f_all[:seg_top],
-        psd=psd,
-        peak_lines=lines,
-        seg_freqs=seg_f_all[seg_lines],
-        seg=np.ascontiguousarray(spec[:, seg_lines, :]),
-        rms=rms,
-        dominant_frequency=dom_f,
-        dominant_amplitude=dom_a,
-        peaks=tuple(peaks),
-    )
+        all_peaks = [None] * xm.shape[1]
+    out = []
+    c0 = 0
+    for w in inputs:
+        cols = slice(c0, c0 + w.x.shape[1])
+        c0 = cols.stop
+        f_w, a_w = dom_f[cols].copy(), dom_a[cols].copy()
+        f_w[~w.valid] = math.nan
+        a_w[~w.valid] = math.nan
+        peaks = [p if ok and w.peaks else None for p, ok in zip(all_peaks[cols], w.valid, strict=True)]
+        out.append(
+            WindowResult(
+                band=band,
+                end_index=w.end_index,
+                start_ns=w.start_ns,
+                end_ns=w.end_ns,
+                speed=w.speed,
+                channels=w.channels,
+                axes=w.axes,
+                valid=w.valid,
+                freqs=freqs,
+                amp=np.ascontiguousarray(amp[:, cols]),
+                psd_freqs=seg_f_all[:seg_top],
+                psd=np.ascontiguousarray(psd[:, cols]),
+                peak_lines=lines,
+                seg_freqs=seg_f_all[seg_lines],
+                seg=np.ascontiguousarray(seg[:, :, cols]),
+                rms=rms[cols],
+                dominant_frequency=f_w,
+                dominant_amplitude=a_w,
+                peaks=tuple(peaks),
+            )
+        )
+    return out
 
 
 @dataclass(frozen=True)

@@ -366,9 +366,9 @@ def _feed(
             if next_poll is None:
                 next_poll = t + round(POLL_S * NS_PER_S)
             if t >= next_poll:
-                analyzer.poll(t)
+                analyzer.poll(t, with_spectra=False)  # the findings are read at the end
                 next_poll += round(POLL_S * NS_PER_S)
-    analyzer.poll()
+    analyzer.poll(with_spectra=False)
 
 
 def _outcome(
