@@ -49,14 +49,14 @@ OPTIONS = ['--rolling-radius', str(R)]
 TARGET_EFFICIENCY = 0.8
 
 
-def write_bag(path: Path, seed: int) -> None:
+def write_bag(path: Path, seed: int, seconds: float = SECONDS) -> None:
     """One SYNTHETIC run of every location."""
     layout = load_layout()
     rng = np.random.default_rng(seed)
     cols = {loc: columns_of(layout, loc) for loc in layout.locations}
-    n = round(SECONDS * FS)
+    n = round(seconds * FS)
     t = np.arange(n) / FS
-    v = kmh_to_mps(10.0 + 20.0 * t / SECONDS)
+    v = kmh_to_mps(10.0 + 20.0 * t / seconds)
     x = np.concatenate([[0.0], np.cumsum(v[:-1]) / FS])
     wheel = (0.2 + 0.01 * seed) * np.sin(x / R)
     with BagWriter(path) as w:

@@ -36,6 +36,7 @@ SECTIONS: dict[str, tuple[str, str]] = {
     'bags': ('bags', 'run_bag_benchmark'),
     'import_formats': ('import_formats', 'run_import_formats_benchmark'),
     'analysis': ('analysis', 'run_analysis_benchmark'),
+    'analyze': ('analyze', 'run_analyze_benchmark'),
     'nodes': ('ros_nodes', 'run_node_benchmark'),
     'calibration': ('calibration', 'run_calibration_benchmark'),
     'campaign': ('campaign', 'run_campaign_benchmark'),
