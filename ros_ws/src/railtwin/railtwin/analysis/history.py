@@ -22,6 +22,9 @@ F64 = npt.NDArray[np.float64]
 BUCKET_S = 0.25
 #: Most buckets kept per stream before merging pairs.
 MAX_BUCKETS = 2048
+#: Samples of a stream held before they are reduced into its envelope (bounded memory: 2 s of
+#: three channels at 2 kHz are 48 kB).
+PENDING_ROWS = 4096
 
 
 @dataclass
@@ -70,6 +73,8 @@ class TimeHistory:
         self._max = max_buckets
         self._env: dict[tuple[str, str], _Envelope] = {}
         self._speed: dict[str, _Trace] = {}
+        self._pending: dict[tuple[str, str], list[AccelBlock]] = {}
+        self._pending_rows: dict[tuple[str, str], int] = {}
         self.origin_ns: int | None = None
 
     def _origin(self, stamp_ns: int) -> int:
@@ -78,25 +83,45 @@ class TimeHistory:
         return self.origin_ns
 
     def add_block(self, source: str, block: AccelBlock) -> None:
-        """Add a block of samples (its stamps are the sample times)."""
+        """Add a block of samples (its stamps are the sample times).
+
+        Blocks wait per stream until PENDING_ROWS samples have come (or the envelope is read)
+        and are then reduced together: the cost of a block was mostly call overhead.
+        """
         origin = self._origin(block.stamp_ns)
-        env = self._env.get((source, block.location))
+        key = (source, block.location)
+        env = self._env.get(key)
         if env is None or env.channels != block.channels:
-            env = self._env[(source, block.location)] = _Envelope(block.channels, self._bucket_ns, origin)
-        x = np.asarray(block.samples, dtype=np.float64)
-        if x.size == 0:
+            self._reduce(key)
+            env = self._env[key] = _Envelope(block.channels, self._bucket_ns, origin)
+        if block.n_samples == 0:
             return
-        t = block.stamp_ns + np.arange(x.shape[0]) * (NS_PER_S / block.sample_rate)
-        while (t[-1] - env.start_ns) // env.bucket_ns >= self._max:
+        pending = self._pending.setdefault(key, [])
+        pending.append(block)
+        self._pending_rows[key] = rows = self._pending_rows.get(key, 0) + block.n_samples
+        if rows >= PENDING_ROWS:
+            self._reduce(key)
+
+    def _reduce(self, key: tuple[str, str]) -> None:
+        """Add the pending blocks of a stream to its envelope."""
+        blocks = self._pending.pop(key, None)
+        self._pending_rows.pop(key, None)
+        if not blocks:
+            return
+        env = self._env[key]
+        x = np.concatenate([b.samples for b in blocks]).astype(np.float64)
+        t = np.concatenate([b.stamp_ns + np.arange(b.n_samples) * (NS_PER_S / b.sample_rate) for b in blocks])
+        while (t.max() - env.start_ns) // env.bucket_ns >= self._max:
             _merge_env(env)
         idx = ((t - env.start_ns) // env.bucket_ns).astype(np.int64)
-        if idx[0] < 0:  # samples before the run's origin are not shown
+        if (idx < 0).any():  # samples before the run's origin are not shown
             keep = idx >= 0
             x, idx = x[keep], idx[keep]
             if not idx.size:
                 return
-        _extend(env, int(idx[-1]) + 1)
-        # The samples' times increase: each bucket is one run of rows, reduced at once.
+        _extend(env, int(idx.max()) + 1)
+        # Each run of equal bucket index is reduced at once; a bucket met twice (a stream that
+        # went back in time) is accumulated twice, as the reductions are order-free.
         starts = np.flatnonzero(np.concatenate(([True], idx[1:] != idx[:-1])))
         squares = x * x
         if np.isnan(squares).any():
@@ -131,6 +156,7 @@ class TimeHistory:
 
     def envelope(self, source: str, location: str) -> Envelope | None:
         """The envelope of one stream, or None."""
+        self._reduce((source, location))
         env = self._env.get((source, location))
         if env is None or not env.n:
             return None
