@@ -250,13 +250,15 @@ class Analyzer:
 
     def _run_windows(self, source: str, location: str, st: _StreamState, band: BandConfig) -> None:
         s = st.stream
+        end = st.next_end.get(band.name)
+        if end is not None and end > s.next_index:  # most blocks end no window
+            return
         fs = s.sample_rate
         n = band.samples(band.window_s, fs)
         hop = band.samples(band.update_s, fs)
         if n > s.capacity:
             msg = f'analysis band {band.name!r}: a {band.window_s} s window at {fs} Hz exceeds the buffer'
             raise RailtwinError(msg)
-        end = st.next_end.get(band.name)
         if end is None:
             end = _aligned_end(s, s.first_index + n, hop)
         while end <= s.next_index:

@@ -201,12 +201,13 @@ class LocationStream:
 
     def _flag(self, x: npt.NDArray[np.float32]) -> npt.NDArray[np.bool_] | None:
         """Mask of NaN/Inf and clipped samples, or None when there is none; counts them."""
+        # The common case first, in one reduction: small samples cannot be clipped (a NaN makes
+        # the peak NaN and an Inf makes it Inf, neither of which passes the test).
+        peak = float(np.abs(x).max(initial=0.0))
+        if peak < self.clip_min_level and (self.clip_level is None or peak < self.clip_level):
+            return None
         finite = np.isfinite(x)
         all_finite = bool(finite.all())
-        if all_finite:
-            peak = float(np.abs(x).max(initial=0.0))
-            if peak < self.clip_min_level and (self.clip_level is None or peak < self.clip_level):
-                return None  # the common case: small, finite samples cannot be clipped
         bad = ~finite
         if not all_finite:
             self.counters.nonfinite_samples += int(bad.sum())

@@ -333,7 +333,8 @@ def analyze(args: argparse.Namespace, *, reference: bool = False) -> Analysis:  
         )
         history = TimeHistory()
         peaks = PeakCollector(args.psd_peak, args.psd_segment_s)
-        _feed(analyzer, history, heapq.merge(*streams, key=lambda e: e[0]), total, args, peaks=peaks)
+        events = streams[0] if len(streams) == 1 else heapq.merge(*streams, key=lambda e: e[0])
+        _feed(analyzer, history, events, total, args, peaks=peaks)
         custom_data = main.custom_data
     out = _outcome(args, analyzer, twin, radius, spacings, custom_data=custom_data)
     plots = PlotInput(analyzer, layout, history, out.verdict, twin.modes, radius)
