@@ -115,3 +115,12 @@ def test_a_peak_on_a_slope_at_the_band_edge_is_not_extrapolated() -> None:
     amp = np.linspace(10.0, 1.0, 64).astype(np.float32) ** 3
     f, _ = dominant(amp, 0.25, slice(5, 40))
     assert f == pytest.approx(5 * 0.25)
+
+
+def test_amplitude_spectrum_of_the_first_lines_is_the_head_of_the_full_one() -> None:
+    x = np.concatenate([_tone(3.5, 0.4, 4.0, noise=0.05, seed=s) for s in range(3)], axis=1)  # synthetic
+    f_full, a_full = amplitude_spectrum(x, FS)
+    f, a = amplitude_spectrum(x, FS, lines=83)
+    np.testing.assert_array_equal(f, f_full[:83])
+    np.testing.assert_array_equal(a, a_full[:83])
+    assert f[int(np.argmax(a[:, 0]))] == pytest.approx(3.5)

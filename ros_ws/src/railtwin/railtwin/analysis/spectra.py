@@ -119,7 +119,7 @@ def coherence_from_segments(sx: npt.NDArray[np.complex64], sy: npt.NDArray[np.co
 
 
 def amplitude_spectrum(
-    x: F32, fs: float, *, window: WindowType = 'hann', centred: bool = False
+    x: F32, fs: float, *, window: WindowType = 'hann', centred: bool = False, lines: int | None = None
 ) -> tuple[F64, F32]:
     """Single-sided amplitude spectrum of every column over the whole window.
 
@@ -128,9 +128,12 @@ def amplitude_spectrum(
         fs: Sampling rate (Hz).
         window: Window function name.
         centred: True when the mean of every column was already removed.
+        lines: Only the first ``lines`` lines (from DC); None: every line. The analysis
+            bands use a few per cent of the lines of a 2 kHz stream.
 
     Returns:
-        Frequencies (Hz), shape (N // 2 + 1,), and amplitudes (m/s^2), shape (nf, c).
+        Frequencies (Hz), shape (N // 2 + 1,) or (lines,), and amplitudes (m/s^2), shape
+        (nf, c).
     """
     n = x.shape[0]
     w = window_values(window, n)
@@ -138,9 +141,11 @@ def amplitude_spectrum(
         x = x - column_means(x)[None, :]
     # FFT along contiguous rows of the transposed window (faster than along axis 0).
     spec = scipy.fft.rfft(np.multiply(x.T, w, order='C'), axis=-1)
+    if lines is not None:
+        spec = spec[:, :lines]
     amp = np.abs(spec).astype(np.float32).T * np.float32(2.0 / float(np.sum(w, dtype=np.float64)))
     amp[0] *= 0.5
-    return scipy.fft.rfftfreq(n, 1.0 / fs), amp
+    return scipy.fft.rfftfreq(n, 1.0 / fs)[: spec.shape[1]], amp
 
 
 def interpolate_peak(amp: F32, k: int, df: float) -> tuple[float, float]:

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+import scipy.fft
 
 from railtwin.analysis.config import BandConfig, WindowType
 from railtwin.analysis.spectra import (
@@ -157,9 +158,9 @@ def analyse_windows(
     xm = centred[0] if len(inputs) == 1 else np.concatenate(centred, axis=1)
     nperseg = band.samples(band.segment_s, fs)
     noverlap = min(nperseg - 1, round(band.overlap * nperseg))
-    f_all, amp_all = amplitude_spectrum(xm, fs, window=window, centred=True)
+    f_all = scipy.fft.rfftfreq(xm.shape[0], 1.0 / fs)  # the amplitude spectrum's lines
     top = int(np.searchsorted(f_all, band.f_high, side='right')) + 2
-    freqs, amp = f_all[:top], amp_all[:top]
+    freqs, amp = amplitude_spectrum(xm, fs, window=window, centred=True, lines=top)
     spec = segment_fft(xm, nperseg=nperseg, noverlap=noverlap, window=window, detrend=False)
     seg_f_all = np.fft.rfftfreq(nperseg, 1.0 / fs).astype(np.float64)
     seg_top = int(np.searchsorted(seg_f_all, band.f_high, side='right')) + 2
