@@ -110,7 +110,7 @@ class TimeHistory:
             return
         env = self._env[key]
         x = np.concatenate([b.samples for b in blocks]).astype(np.float64)
-        t = np.concatenate([b.stamp_ns + np.arange(b.n_samples) * (NS_PER_S / b.sample_rate) for b in blocks])
+        t = _sample_times(blocks)
         while (t.max() - env.start_ns) // env.bucket_ns >= self._max:
             _merge_env(env)
         idx = ((t - env.start_ns) // env.bucket_ns).astype(np.int64)
@@ -177,6 +177,16 @@ class TimeHistory:
         origin = self.origin_ns or tr.start_ns
         t = (tr.start_ns - origin + np.arange(n.size) * tr.bucket_ns) / NS_PER_S
         return t[keep], np.asarray(tr.total)[keep] / n[keep]
+
+
+def _sample_times(blocks: list[AccelBlock]) -> F64:
+    """The time of every sample of consecutive blocks (ns, float), block after block."""
+    first = blocks[0]
+    if all(b.n_samples == first.n_samples and b.sample_rate == first.sample_rate for b in blocks):
+        offsets = np.arange(first.n_samples) * (NS_PER_S / first.sample_rate)
+        stamps = np.array([b.stamp_ns for b in blocks], dtype=np.int64)
+        return np.asarray((stamps[:, None] + offsets[None, :]).reshape(-1), dtype=np.float64)
+    return np.concatenate([b.stamp_ns + np.arange(b.n_samples) * (NS_PER_S / b.sample_rate) for b in blocks])
 
 
 def _extend(env: _Envelope, size: int) -> None:
