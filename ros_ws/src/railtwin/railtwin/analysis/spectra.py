@@ -288,9 +288,11 @@ def dominant_and_peaks(
     )
     dom_f, dom_a = freq[:n_cols], level[:n_cols]
     freq, level = freq[n_cols:], level[n_cols:]
+    # The peaks are sorted by column: each column's are one slice.
+    bounds = np.searchsorted(cols, np.arange(n_cols + 1)).tolist()
     out = []
-    for j in range(n_cols):
-        sel = cols == j
-        floor = float(floors[j])
-        out.append(Peaks(freq[sel], level[sel], level[sel] / floor, np.full(int(sel.sum()), floor)))
+    for j, floor in enumerate(floors.tolist()):
+        a, b = bounds[j], bounds[j + 1]
+        f_j, l_j = freq[a:b], level[a:b]
+        out.append(Peaks(f_j, l_j, l_j / floor, np.full(b - a, floor)))
     return dom_f, dom_a, out
