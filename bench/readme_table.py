@@ -95,6 +95,17 @@ def table(doc: dict[str, Any]) -> str:
         rows.append(
             f'| dominant-frequency error, 13 tones 1.7-84 Hz | {100 * a["frequency_error"]["max_relative_error"]:.2f} % | <= 1 % | |'
         )
+    z = doc.get('analyze', {})
+    if z.get('status') == 'ok':
+        cmd, inp, ref = z['command'], z['in_process'], z['baseline_reference_path']
+        met = '' if cmd['meets_target'] else ' (**not met**)'
+        same = 'same outcome' if z['same_outcome'] else '**outcome differs**'
+        rows.append(
+            f'| `railtwin analyze`, 13 locations at 2 kHz, one core (SYNTHETIC run) | {cmd["x_realtime_best"]:g}x real time as a '
+            f'command ({cmd["startup_cpu_s"]:g} CPU-s of it start-up); {inp["x_realtime_best"]:g}x in process | '
+            f'>= {cmd["target_x_realtime"]:g}x{met} | reference path (rosbags decoding, windows one at a time): '
+            f'{ref["x_realtime_best"]:g}x in process, {same} |'
+        )
     return '\n'.join(rows)
 
 
