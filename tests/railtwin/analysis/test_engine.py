@@ -255,6 +255,8 @@ def test_windows_queued_until_the_poll_give_what_windows_analysed_at_once_give(
 
     queued = Analyzer(rolling_radius=R)
     got = _two_source_run(queued)
+    monkeypatch.setattr(engine, 'MAX_QUEUED_SAMPLES', 20000)  # a few low-band windows at most
+    assert _two_source_run(Analyzer(rolling_radius=R)) == got
     monkeypatch.setattr(engine, 'MAX_QUEUED', 1)  # every window analysed as soon as it is cut
     at_once = Analyzer(rolling_radius=R)
     want = _two_source_run(at_once)

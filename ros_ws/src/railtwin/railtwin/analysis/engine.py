@@ -48,9 +48,11 @@ from railtwin.topics import SOURCES
 
 #: A gap or a skipped window keeps a location at WARN for this long (s of data).
 WARN_HOLD_S = 10.0
-#: Windows queued before they are analysed even without a poll (bounded memory: 64 windows of
-#: 4 s of three channels at 2 kHz are 6 MB).
+#: Windows queued before they are analysed even without a poll, and the samples they may hold
+#: (bounded memory: 64 windows of 4 s of three channels at 2 kHz are 6 MB; 2**21 float32
+#: samples, 8 MB, caps streams sampled faster).
 MAX_QUEUED = 64
+MAX_QUEUED_SAMPLES = 2**21
 
 
 @dataclass(frozen=True)
@@ -156,6 +158,7 @@ class Analyzer:
         self._pending: dict[tuple[str, str, str], WindowResult] = {}
         self._views = RunViewStore(self.config)
         self._queue: list[_Queued] = []
+        self._queued_samples = 0
         self._latest_ns: dict[str, int] = {}
         self._sim_seen = False
         self._last_compare_ns: int | None = None
@@ -308,19 +311,22 @@ class Analyzer:
             peaks=source in self.config.detect_sources,
         )
         self._queue.append(_Queued(source, location, band, s.sample_rate, window))
-        if len(self._queue) >= MAX_QUEUED:
+        self._queued_samples += x.size
+        if len(self._queue) >= MAX_QUEUED or self._queued_samples >= MAX_QUEUED_SAMPLES:
             self._flush()
 
     def _flush(self) -> None:
         """Analyse the queued windows, those of one band, length and rate together, in order.
 
-        Windows wait in the queue until the next poll (or until MAX_QUEUED of them wait), so
-        that the windows of every location that end at one instant are transformed in one call.
-        Nothing reads what they add (evidence, run views, comparison, spectra) before a poll.
+        Windows wait in the queue until the next poll (or until MAX_QUEUED of them, or
+        MAX_QUEUED_SAMPLES samples, wait), so that the windows of every location that end at
+        one instant are transformed in one call. Nothing reads what they add (evidence, run
+        views, comparison, spectra) before a poll; ``views`` and ``comparison`` flush first.
         """
         if not self._queue:
             return
         queue, self._queue = self._queue, []
+        self._queued_samples = 0
         groups: dict[tuple[BandConfig, float, int], list[int]] = {}
         for i, q in enumerate(queue):
             groups.setdefault((q.band, q.sample_rate, q.window.x.shape[0]), []).append(i)
