@@ -119,7 +119,7 @@ def coherence_from_segments(sx: npt.NDArray[np.complex64], sy: npt.NDArray[np.co
 
 
 def amplitude_spectrum(
-    x: F32, fs: float, *, window: WindowType = 'hann', centred: bool = False
+    x: F32, fs: float, *, window: WindowType = 'hann', centred: bool = False, lines: int | None = None
 ) -> tuple[F64, F32]:
     """Single-sided amplitude spectrum of every column over the whole window.
 
@@ -128,9 +128,12 @@ def amplitude_spectrum(
         fs: Sampling rate (Hz).
         window: Window function name.
         centred: True when the mean of every column was already removed.
+        lines: Only the first ``lines`` lines (from DC); None: every line. The analysis
+            bands use a few per cent of the lines of a 2 kHz stream.
 
     Returns:
-        Frequencies (Hz), shape (N // 2 + 1,), and amplitudes (m/s^2), shape (nf, c).
+        Frequencies (Hz), shape (N // 2 + 1,) or (lines,), and amplitudes (m/s^2), shape
+        (nf, c).
     """
     n = x.shape[0]
     w = window_values(window, n)
@@ -138,9 +141,11 @@ def amplitude_spectrum(
         x = x - column_means(x)[None, :]
     # FFT along contiguous rows of the transposed window (faster than along axis 0).
     spec = scipy.fft.rfft(np.multiply(x.T, w, order='C'), axis=-1)
+    if lines is not None:
+        spec = spec[:, :lines]
     amp = np.abs(spec).astype(np.float32).T * np.float32(2.0 / float(np.sum(w, dtype=np.float64)))
     amp[0] *= 0.5
-    return scipy.fft.rfftfreq(n, 1.0 / fs), amp
+    return scipy.fft.rfftfreq(n, 1.0 / fs)[: spec.shape[1]], amp
 
 
 def interpolate_peak(amp: F32, k: int, df: float) -> tuple[float, float]:
@@ -283,9 +288,11 @@ def dominant_and_peaks(
     )
     dom_f, dom_a = freq[:n_cols], level[:n_cols]
     freq, level = freq[n_cols:], level[n_cols:]
+    # The peaks are sorted by column: each column's are one slice.
+    bounds = np.searchsorted(cols, np.arange(n_cols + 1)).tolist()
     out = []
-    for j in range(n_cols):
-        sel = cols == j
-        floor = float(floors[j])
-        out.append(Peaks(freq[sel], level[sel], level[sel] / floor, np.full(int(sel.sum()), floor)))
+    for j, floor in enumerate(floors.tolist()):
+        a, b = bounds[j], bounds[j + 1]
+        f_j, l_j = freq[a:b], level[a:b]
+        out.append(Peaks(f_j, l_j, l_j / floor, np.full(b - a, floor)))
     return dom_f, dom_a, out
