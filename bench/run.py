@@ -39,6 +39,7 @@ SECTIONS: dict[str, tuple[str, str]] = {
     'nodes': ('ros_nodes', 'run_node_benchmark'),
     'calibration': ('calibration', 'run_calibration_benchmark'),
     'campaign': ('campaign', 'run_campaign_benchmark'),
+    'live_view': ('live_view', 'run_live_view_benchmark'),
 }
 
 

@@ -2,8 +2,10 @@
 
 Subscribes to the ``/measured/...`` and ``/sim/...`` block topics of the layout (either or
 both) and their odometry, feeds them to the core :class:`railtwin.analysis.engine.Analyzer`,
-and publishes what it returns: ``/analysis/spectrum`` (decimated for viewers unless
-``full_spectra``), ``/analysis/detections`` (latched: late joiners see the active findings),
+and publishes what it returns: the spectra, one topic per channel and analysis band
+(``/analysis/<source>/<location>/<axis>/<band>/spectrum``, decimated for viewers unless
+``full_spectra``; advertised at start for every channel a band covers),
+``/analysis/detections`` (latched: late joiners see the active findings),
 ``/analysis/comparison``, and ``/diagnostics`` with one status per sensor location and per
 detector (OK/WARN/ERROR/STALE; STALE when a stream stops) plus the ranked root cause.
 
@@ -31,9 +33,9 @@ from railtwin.topics import (
     DETECTION_TOPIC,
     DIAGNOSTICS_TOPIC,
     SOURCES,
-    SPECTRUM_TOPIC,
     accel_topic,
     odom_topic,
+    spectrum_topic,
 )
 from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_msgs.msg import Comparison, Detection, Spectrum
@@ -178,7 +180,17 @@ class AnalysisNode(Node):
                 topic = accel_topic(source, loc)
                 self.create_subscription(AccelBlockMsg, topic, self._on_block(source, topic), qos)
             self.create_subscription(Odometry, odom_topic(source), self._on_odom(source), qos)
-        self._spectrum_pub = self.create_publisher(Spectrum, SPECTRUM_TOPIC, 50)
+        # One publisher per channel and band: a viewer plots a topic without a filter, and a
+        # consumer of one channel (run_status) is not sent the others.
+        self._spectrum_pubs = {
+            (source, band.name, ch.number): self.create_publisher(
+                Spectrum, spectrum_topic(source, ch.location, ch.axis, band.name), 10
+            )
+            for source in sources
+            for band in bands
+            for ch in layout.channels
+            if band.covers(ch.location)
+        }
         self._detection_pub = self.create_publisher(Detection, DETECTION_TOPIC, LATCHED_QOS)
         self._comparison_pub = self.create_publisher(Comparison, COMPARISON_TOPIC, LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
@@ -247,7 +259,9 @@ class AnalysisNode(Node):
             self.get_logger().warning(note)
         self._notes_logged = len(self._analyzer.notes)
         for spectrum in out.spectra:
-            self._spectrum_pub.publish(spectrum_msg(spectrum))
+            self._spectrum_pubs[(spectrum.source, spectrum.band, spectrum.channel)].publish(
+                spectrum_msg(spectrum)
+            )
         for finding in out.findings:
             self._detection_pub.publish(detection_msg(finding))
             self.get_logger().info(f'{finding.source} {finding.state}: {finding.summary}')

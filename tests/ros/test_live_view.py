@@ -1,8 +1,11 @@
 """live_view as a real process during a replay of the bundled (SYNTHETIC) reference run.
 
 A Foxglove client (the ``websockets`` library, subprotocol ``foxglove.sdk.v1``) is offered no
-capabilities, subscribes and receives messages; the page, loaded in a real headless Chromium,
-shows the live speed, spectra per location and the findings; a screenshot is kept.
+capabilities, subscribes and receives messages shaped like the ROS ones; a ROS client receives the
+decimated waveform; the page, loaded in a real headless Chromium, shows the live speed, the
+spectrogram, the waveform, spectra per location and the findings; a screenshot is kept. With the
+``parameters`` capability switched on, a Foxglove client reads and sets the watched channel and
+cannot set a read-only parameter.
 """
 
 from __future__ import annotations
@@ -14,13 +17,19 @@ import struct
 import time
 import urllib.error
 import urllib.request
+from typing import Any
 
+import numpy as np
 import pytest
 import websockets
+from geometry_msgs.msg import Vector3Stamped
+from railtwin.topics import odom_topic, trace_topic
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
 
 from tests.browser import browser_page, chromium_path, keep_screenshot
 from tests.conftest import RosRun
-from tests.ros.conftest import start_replay
+from tests.ros.conftest import spin_until, start_replay
 
 #: Generous bounds that only catch hangs (the machine may be loaded).
 TIMEOUT_S = 150.0
@@ -44,7 +53,7 @@ def _wait_http(url: str) -> None:
             time.sleep(0.2)  # polling for the server to come up, not a timing assumption
 
 
-async def _foxglove(port: int, topic: str) -> tuple[dict[str, object], dict[str, object]]:
+async def _foxglove(port: int, topic: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """(serverInfo, first message payload of ``topic``) from a subscribing client."""
     async with websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1']) as ws:  # type: ignore[list-item]
         info = json.loads(await asyncio.wait_for(ws.recv(), TIMEOUT_S))
@@ -65,33 +74,98 @@ async def _foxglove(port: int, topic: str) -> tuple[dict[str, object], dict[str,
 
 
 @pytest.mark.ros
-def test_live_page_and_foxglove_during_a_replay(ros: RosRun) -> None:
+def test_live_page_and_foxglove_during_a_replay(ros: RosRun, client: Node) -> None:
     chromium_path()  # skip early without a browser
     http_port, fox_port = _free_port(), _free_port()
     ros.start('railtwin_analysis', 'analysis_node', use_sim_time=True, sources=['measured'])
     ros.start('railtwin_ros', 'live_view', port=http_port, foxglove_port=fox_port)
     url = f'http://127.0.0.1:{http_port}/'
     _wait_http(url)
+    stamps: list[int] = []
+    z: list[float] = []
+
+    def on_trace(msg: Vector3Stamped) -> None:
+        stamps.append(msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)
+        z.append(msg.vector.z)
+
+    client.create_subscription(
+        Vector3Stamped, trace_topic('measured', 'floor/mid'), on_trace, qos_profile_sensor_data
+    )
     replay = start_replay(ros, rate=4.0, wait_for_subscribers=['/measured/odom:2'])
-    info, speed = asyncio.run(_foxglove(fox_port, '/view/measured/speed'))
+    info, odom = asyncio.run(_foxglove(fox_port, odom_topic('measured')))
     assert info['op'] == 'serverInfo'
     assert info['capabilities'] == []  # a client can publish, call or set nothing
-    assert isinstance(speed['speed_kmh'], float)
+    assert isinstance(odom['twist']['twist']['linear']['x'], float)  # shaped like nav_msgs/Odometry
+    # The waveform: one message per output sample, on the 50 Hz grid of the record.
+    assert spin_until(client, lambda: len(stamps) >= 200, TIMEOUT_S)
+    steps = np.diff(np.asarray(stamps))
+    assert np.median(steps) == 20_000_000  # ns: 50 Hz (blocks a viewer drops leave gaps, not jitter)
+    assert np.all(np.isfinite(z))
     with browser_page() as (page, errors):
         page.goto(url, timeout=TIMEOUT_S * 1000)
-        page.wait_for_function(
+        # The findings as shown when everything is drawn (they clear as the run moves on).
+        shown = page.wait_for_function(
             "document.getElementById('speed-measured').textContent !== '--'"
             " && document.querySelectorAll('.spectrum .main-svg').length >= 3"
             " && document.querySelectorAll('#findings .finding').length >= 1"
-            " && document.querySelector('#map-measured .main-svg') !== null",
+            " && document.querySelector('#gram-measured .main-svg') !== null"
+            " && document.querySelector('#trace .main-svg') !== null"
+            " && document.querySelector('#map-measured .main-svg') !== null"
+            " && document.getElementById('findings').innerText",
             timeout=TIMEOUT_S * 1000,
-        )
+        ).json_value()
+        # The spectrogram scrolls in record time: its columns are increasing window end times.
+        times = page.eval_on_selector('#gram-measured', 'd => d.data[0].x')
+        assert len(times) >= 2
+        assert times == sorted(times)
+        assert page.inner_text('#watch-place') == 'floor/mid z'
         kmh = float(page.inner_text('#speed-measured'))
         assert 0 <= kmh <= 31  # the run's speeds: 0-30 km/h (it may have ended when the page is read)
-        findings = page.inner_text('#findings')
-        assert 'measured' in findings
+        assert '[measured]' in shown
         locations = page.eval_on_selector_all('.spectrum', 'e => e.map(x => x.dataset.location)')
         assert 'floor/mid' in locations
         assert not errors
         keep_screenshot(page, 'live_view', full_page=True)
     ros.finish(replay, timeout=TIMEOUT_S)
+
+
+async def _parameters(port: int) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """(serverInfo, parameters after setting watch_channel to 31, after trying to set port)."""
+    async with websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1']) as ws:  # type: ignore[list-item]
+        info = json.loads(await asyncio.wait_for(ws.recv(), TIMEOUT_S))
+
+        async def answer(request: dict[str, object]) -> dict[str, object]:
+            await ws.send(json.dumps(request))
+            while True:
+                frame = await asyncio.wait_for(ws.recv(), TIMEOUT_S)
+                if isinstance(frame, str) and (msg := json.loads(frame)).get('id') == request['id']:
+                    return {p['name']: p.get('value') for p in msg['parameters']}
+
+        changed = await answer(
+            {'op': 'setParameters', 'parameters': [{'name': 'watch_channel', 'value': 31}], 'id': 'a'}
+        )
+        refused = await answer(
+            {'op': 'setParameters', 'parameters': [{'name': 'port', 'value': 1}], 'id': 'b'}
+        )
+        return info, changed, refused
+
+
+@pytest.mark.ros
+def test_foxglove_parameters_only_when_switched_on(ros: RosRun) -> None:
+    fox_port = _free_port()
+    ros.start(
+        'railtwin_ros', 'live_view', port=0, foxglove_port=fox_port,
+        foxglove_capabilities=['parameters'], trace_locations=[''],
+    )  # fmt: skip
+    deadline = time.monotonic() + TIMEOUT_S
+    while True:  # polling for the server to come up, not a timing assumption
+        try:
+            info, changed, refused = asyncio.run(_parameters(fox_port))
+            break
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
+    assert set(info['capabilities']) == {'parameters', 'parametersSubscribe'}  # nothing else
+    assert changed['watch_channel'] == 31  # through the node's own parameter checks
+    assert refused['port'] != 1  # read-only: refused, the value unchanged

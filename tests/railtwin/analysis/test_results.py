@@ -10,6 +10,7 @@ from railtwin.analysis.results import (
     AGREE_AMPLITUDE,
     agreement,
     comparison_table,
+    psd_peak_table,
     quality_table,
     speed_band_label,
 )
@@ -57,3 +58,26 @@ def test_band_labels_and_quality_rows_are_for_people() -> None:
         {'/measured/floor/mid': {'blocks': 10, 'gaps': 2, 'lost_samples': 400}, '/sim/x': {}}
     )
     assert table.text_rows() == [['/measured/floor/mid', 'gaps 2, lost samples 400'], ['/sim/x', 'clean']]
+
+
+def test_psd_peak_table_puts_measured_beside_twin_and_names_a_missing_peak() -> None:
+    peaks: list[dict[str, object]] = [
+        {'source': 'measured', 'location': 'bogie1/frame', 'axis': 'z', 'frequency': 3.7012,
+         'bandwidth': 0.1432, 'amplitude': 0.1812, 'psd': 1.0, 'resolution': 0.061, 'segments': 50},
+        {'source': 'sim', 'location': 'bogie1/frame', 'axis': 'z', 'frequency': 4.4003,
+         'bandwidth': None, 'amplitude': 0.21, 'psd': 1.0, 'resolution': 0.061, 'segments': 50},
+        {'source': 'sim', 'location': 'floor/mid', 'axis': 'z', 'error': 'PSD: no lines in 0.5-15 Hz'},
+    ]  # fmt: skip
+    table = psd_peak_table(peaks, (0.5, 15.0))
+    rows = {r[0]: dict(zip(table.headers, r, strict=True)) for r in table.text_rows()}
+    bogie = rows['bogie1/frame']
+    assert (bogie['measured f (Hz)'], bogie['twin f (Hz)'], bogie['twin - measured (Hz)']) == (
+        '3.70',
+        '4.40',
+        '0.70',
+    )
+    assert (bogie['measured bandwidth (Hz)'], bogie['twin bandwidth (Hz)']) == ('0.143', '-')  # did not close
+    assert rows['floor/mid']['measured f (Hz)'] == '-'
+    assert rows['floor/mid']['note'] == 'twin: PSD: no lines in 0.5-15 Hz'
+    assert [r.tone for r in table.rows] == ['', 'bad']
+    assert '0.5-15 Hz' in table.note

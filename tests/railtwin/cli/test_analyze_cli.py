@@ -312,4 +312,13 @@ def test_psd_peak_gives_main_frequency_and_bandwidth_of_measured_and_twin(
     assert peaks['measured']['amplitude'] == pytest.approx(0.18, rel=0.1)
     # A pure line: the bandwidth is the window's own, about 1.44 bins of 0.125 Hz.
     assert peaks['measured']['bandwidth'] == pytest.approx(1.44 / 8, rel=0.2)
+    # One results model: the same table, measured beside twin, in the JSON tables and on screen.
+    doc = _json(capsys, argv)
+    (table,) = [t for t in doc['tables'] if t['title'].startswith('Response PSD main peak')]
+    (row,) = table['rows']
+    assert (row['location'], round(row['twin_frequency'] - row['measured_frequency'], 1)) == (loc, 0.7)
+    assert main(argv[:-1]) == 0
+    text = capsys.readouterr().out
+    assert 'Response PSD main peak (as seed 002)' in text
+    assert re.search(r'bogie1/frame\s+z\s+3\.[67]\d\s+4\.[34]\d\s+0\.[67]\d', text)
     assert main(['analyze', str(meas), '--psd-peak', 'bogie9/frame']) == 2

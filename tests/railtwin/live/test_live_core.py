@@ -5,6 +5,7 @@ Spectra here are SYNTHETIC (a line at a known frequency).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import urllib.error
 import urllib.request
@@ -87,3 +88,37 @@ def test_another_host_is_explicit_and_warned() -> None:
     assert 'reachable from other machines' in warning
     with pytest.raises(RailtwinError, match='not an IP address'):
         check_host('my host')
+
+
+def test_spectrogram_and_waveform_follow_the_watched_channel() -> None:
+    st = LiveState(33, columns=8, trace_span_s=1.0, trace_columns=10)
+    st.place_watch('floor/mid', 'z')
+    for t in range(3):
+        spec = _spectrum('measured', 5.0, 2.0 + t)
+        st.on_spectrum(dataclasses.replace(spec, stamp_s=float(t)))
+    samples = np.zeros((2000, 3), dtype=np.float32)
+    samples[:, 2] = np.sin(np.arange(2000) / 50.0)  # z: the watched axis
+    samples[:, 0] = 5.0  # x: another channel of the location, not shown
+    st.on_samples('measured', 'floor/mid', ['x', 'y', 'z'], 0.0, 2000.0, samples)
+    st.on_samples('measured', 'floor/front', ['x', 'y', 'z'], 0.0, 2000.0, samples * 9)  # not watched
+    snap = json.loads(json.dumps(st.snapshot(), allow_nan=False))
+    gram = snap['spectrograms']['measured']
+    assert gram['time_s'] == [-2.0, -1.0, 0.0]  # seconds before the newest data: scrolling left
+    assert len(gram['db']) == len(gram['frequency_hz'])  # rows: frequency
+    assert all(len(row) == 3 for row in gram['db'])
+    trace = snap['traces']['measured']
+    assert len(trace['time_s']) == 10
+    assert max(trace['max']) == pytest.approx(1.0, abs=1e-3)  # the z column, not x (5) or floor/front
+    assert snap['newest_spectrum_s'] == {'measured': 2.0}
+    # A dropped block leaves a gap in the waveform (None), never a line across it.
+    st.on_samples('measured', 'floor/mid', ['x', 'y', 'z'], 1.5, 2000.0, samples[:200])
+    trace = json.loads(json.dumps(st.snapshot()))['traces']['measured']
+    assert trace['time_s'].count(None) == 1
+    gap = trace['time_s'].index(None)
+    assert trace['time_s'][gap + 1] - trace['time_s'][gap - 1] == pytest.approx(0.6)  # 0.95 -> 1.55 s
+    img = st.spectrogram_image('measured')
+    assert img is not None
+    assert img.shape == (80, 8, 3)
+    st.watch(31)  # another channel: its views start empty
+    assert st.snapshot()['spectrograms'] == {}
+    assert st.spectrogram_image('measured') is None

@@ -46,3 +46,17 @@ def test_no_banner_for_a_measured_bag() -> None:
     text = render(page, plotly_js='')
     assert 'synthetic-banner' not in text
     assert 'No twin streams' in text
+
+
+def test_analysis_notes_come_before_the_answer_escaped() -> None:
+    verdict = Verdict('none', 'nothing', '', math.nan, (math.nan, math.nan), None, 0.0, (), None)
+    note = f'/measured/{EVIL}: high band 20-400 Hz dropped: 250 Hz carries up to 100 Hz'
+    page = PageInput(
+        't', 'b', 'none', synthetic=False, synthetic_note='', verdict=verdict, fixes=(), fixes_source='',
+        root_lines=(), tables=(), figures=(), notes=(note, 'b: sample rate overridden at import: 500 Hz'),
+    )  # fmt: skip
+    text = render(page, plotly_js='')
+    assert EVIL not in text
+    assert text.index('id="analysis-notes"') < text.index('id="verdict"')
+    assert 'sample rate overridden at import: 500 Hz' in text
+    assert text.count('<li>', text.index('id="analysis-notes"'), text.index('id="verdict"')) == 2

@@ -24,6 +24,7 @@ def test_report_shows_the_answer_banner_and_every_plot(
 ) -> None:
     report = tmp_path / 'report'
     argv = ['analyze', str(REFERENCE), '--twin', 'suspended_monorail', '--location', 'floor/mid']
+    argv += ['--psd-peak', 'floor/mid', '--psd-segment-s', '8']
     assert main([*argv, '--report', str(report)]) == 0
     capsys.readouterr()
     with browser_page() as (page, errors):
@@ -69,5 +70,14 @@ def test_report_shows_the_answer_banner_and_every_plot(
             spans.sort()
             for (_, bottom), (top, _) in itertools.pairwise(spans):
                 assert top >= bottom - 1, 'overlapping labels'
+        # The --psd-peak results, measured beside twin (main frequency and half-power bandwidth).
+        tables = page.eval_on_selector_all('#tables h3', 'e => e.map(x => x.textContent)')
+        assert 'Response PSD main peak (as seed 002)' in tables
+        psd = page.eval_on_selector_all(
+            '#tables h3:has-text("Response PSD main peak") + table tbody td', 'e => e.map(x => x.textContent)'
+        )
+        assert psd[0] == 'floor/mid'
+        # The bag holds the measured streams only (the twin comes from the preset): measured f (Hz).
+        assert 0.5 < float(psd[2]) < 15.0
         assert not errors
         keep_screenshot(page, 'report', full_page=True)

@@ -1,5 +1,5 @@
 <?xml version='1.0' encoding='UTF-8'?>
-<!-- PlotJuggler layout of a railtwin session: speed and the block-RMS traces of live_view,
+<!-- PlotJuggler layout of a railtwin session: speed and the decimated waveforms (trace topics) of live_view,
      measured (blue) and twin (orange). Start PlotJuggler's ROS 2 topic subscriber and load it. -->
 <root>
  <tabbed_widget name="Main Window" parent="main_window">
@@ -14,36 +14,36 @@
        <curve name="/sim/odom/twist/twist/linear/x" color="#ff7f0e"/>
       </plot>
      </DockArea>
-     <DockArea name="floor/mid z block RMS (m/s^2)">
+     <DockArea name="floor/mid z waveform (50 Hz, anti-aliased) (m/s^2)">
       <plot style="Lines" mode="TimeSeries" flip_x="false" flip_y="false">
        <range left="0" right="30" top="3" bottom="0"/>
        <limitY/>
-       <curve name="/view/measured/floor/mid/rms/vector/z" color="#1f77b4"/>
-       <curve name="/view/sim/floor/mid/rms/vector/z" color="#ff7f0e"/>
+       <curve name="/view/measured/floor/mid/trace/vector/z" color="#1f77b4"/>
+       <curve name="/view/sim/floor/mid/trace/vector/z" color="#ff7f0e"/>
       </plot>
      </DockArea>
-     <DockArea name="floor/front z block RMS (m/s^2)">
+     <DockArea name="floor/front z waveform (50 Hz, anti-aliased) (m/s^2)">
       <plot style="Lines" mode="TimeSeries" flip_x="false" flip_y="false">
        <range left="0" right="30" top="3" bottom="0"/>
        <limitY/>
-       <curve name="/view/measured/floor/front/rms/vector/z" color="#1f77b4"/>
-       <curve name="/view/sim/floor/front/rms/vector/z" color="#ff7f0e"/>
+       <curve name="/view/measured/floor/front/trace/vector/z" color="#1f77b4"/>
+       <curve name="/view/sim/floor/front/trace/vector/z" color="#ff7f0e"/>
       </plot>
      </DockArea>
-     <DockArea name="bogie1/frame z block RMS (m/s^2)">
+     <DockArea name="bogie1/frame z waveform (50 Hz, anti-aliased) (m/s^2)">
       <plot style="Lines" mode="TimeSeries" flip_x="false" flip_y="false">
        <range left="0" right="30" top="3" bottom="0"/>
        <limitY/>
-       <curve name="/view/measured/bogie1/frame/rms/vector/z" color="#1f77b4"/>
-       <curve name="/view/sim/bogie1/frame/rms/vector/z" color="#ff7f0e"/>
+       <curve name="/view/measured/bogie1/frame/trace/vector/z" color="#1f77b4"/>
+       <curve name="/view/sim/bogie1/frame/trace/vector/z" color="#ff7f0e"/>
       </plot>
      </DockArea>
-     <DockArea name="bogie1/axle1 z block RMS (m/s^2)">
+     <DockArea name="bogie1/axle1 z waveform (50 Hz, anti-aliased) (m/s^2)">
       <plot style="Lines" mode="TimeSeries" flip_x="false" flip_y="false">
        <range left="0" right="30" top="3" bottom="0"/>
        <limitY/>
-       <curve name="/view/measured/bogie1/axle1/rms/vector/z" color="#1f77b4"/>
-       <curve name="/view/sim/bogie1/axle1/rms/vector/z" color="#ff7f0e"/>
+       <curve name="/view/measured/bogie1/axle1/trace/vector/z" color="#1f77b4"/>
+       <curve name="/view/sim/bogie1/axle1/trace/vector/z" color="#ff7f0e"/>
       </plot>
      </DockArea>
     </DockSplitter>
@@ -60,14 +60,14 @@
    <selected_topics>
     <topic name="/measured/odom"/>
     <topic name="/sim/odom"/>
-    <topic name="/view/measured/floor/mid/rms"/>
-    <topic name="/view/sim/floor/mid/rms"/>
-    <topic name="/view/measured/floor/front/rms"/>
-    <topic name="/view/sim/floor/front/rms"/>
-    <topic name="/view/measured/bogie1/frame/rms"/>
-    <topic name="/view/sim/bogie1/frame/rms"/>
-    <topic name="/view/measured/bogie1/axle1/rms"/>
-    <topic name="/view/sim/bogie1/axle1/rms"/>
+    <topic name="/view/measured/floor/mid/trace"/>
+    <topic name="/view/sim/floor/mid/trace"/>
+    <topic name="/view/measured/floor/front/trace"/>
+    <topic name="/view/sim/floor/front/trace"/>
+    <topic name="/view/measured/bogie1/frame/trace"/>
+    <topic name="/view/sim/bogie1/frame/trace"/>
+    <topic name="/view/measured/bogie1/axle1/trace"/>
+    <topic name="/view/sim/bogie1/axle1/trace"/>
    </selected_topics>
   </plugin>
  </Plugins>

@@ -25,6 +25,17 @@ WINDOW_TYPES: tuple[WindowType, ...] = get_args(WindowType)
 Place = Literal['axle box', 'bogie', 'floor']
 PLACES: tuple[Place, ...] = get_args(Place)
 
+
+def place_of(location: str) -> Place:
+    """The kind of a sensor location: ``bogie1/axle2`` is an axle box, ``floor/mid`` the floor."""
+    last = location.rsplit('/', 1)[-1]
+    if last.startswith('axle'):
+        return 'axle box'
+    if location.startswith('floor'):
+        return 'floor'
+    return 'bogie'
+
+
 #: The seed track spacings (m): box-beam ribs (seed 000), PC beams joined by finger plates
 #: (seed 002), sleepers (a usual ballasted-track spacing, assumption), welded rail joints
 #: (seed 001).
@@ -79,6 +90,10 @@ class BandConfig:
     min_evidence_windows: int = 3
     places: tuple[Place, ...] | None = None
     history_records: int | None = None
+
+    def covers(self, location: str) -> bool:
+        """True when the band analyses this sensor location (its kind is one of :attr:`places`)."""
+        return self.places is None or place_of(location) in self.places
 
     def check(self, sample_rate: float) -> None:
         """Raise AnalysisConfigError when the band does not fit the sampling rate (Hz)."""

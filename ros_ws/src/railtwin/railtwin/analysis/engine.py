@@ -21,7 +21,7 @@ import numpy.typing as npt
 
 from railtwin.analysis.candidates import wavelength_candidates
 from railtwin.analysis.compare import Comparison, ComparisonRow
-from railtwin.analysis.config import DEFAULT_TRACK_SPACINGS, AnalysisConfig, BandConfig, Place
+from railtwin.analysis.config import DEFAULT_TRACK_SPACINGS, AnalysisConfig, BandConfig, place_of
 from railtwin.analysis.detector_bank import DetectorBank
 from railtwin.analysis.detectors import LineProfile, ModeLike, Profiles
 from railtwin.analysis.findings import Finding
@@ -116,8 +116,8 @@ class Analyzer:
         self._axle_channels = frozenset(
             ch.number for ch in self.layout.channels if ch.location.rsplit('/', 1)[-1].startswith('axle')
         )
-        self._channel_places = {ch.number: _place(ch.location) for ch in self.layout.channels}
-        self._channel_places_by_loc = {loc: _place(loc) for loc in self.layout.locations}
+        self._channel_places = {ch.number: place_of(ch.location) for ch in self.layout.channels}
+        self._channel_places_by_loc = {loc: place_of(loc) for loc in self.layout.locations}
         self._candidates = wavelength_candidates(rolling_radius, spacings, self.config.detector)
         self.resets = 0
         self.unknown_location_blocks = 0
@@ -479,15 +479,6 @@ def _check_source(source: str) -> None:
     if source not in SOURCES:
         msg = f'unknown stream source {source!r} (expected one of {", ".join(SOURCES)})'
         raise RailtwinError(msg)
-
-
-def _place(location: str) -> Place:
-    last = location.rsplit('/', 1)[-1]
-    if last.startswith('axle'):
-        return 'axle box'
-    if location.startswith('floor'):
-        return 'floor'
-    return 'bogie'
 
 
 def _stream_status(st: _StreamState | None, now: int, timeout_s: float) -> Status:

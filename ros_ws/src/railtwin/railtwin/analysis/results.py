@@ -34,6 +34,9 @@ AGREE_MIN_WINDOWS = 5
 #: Quality counters that count data, not problems.
 _VOLUME_COUNTERS = frozenset({'blocks', 'samples'})
 
+#: How a source is named for a person.
+LABEL = {'measured': 'measured', 'sim': 'twin'}
+
 
 def speed_band_label(low_mps: float, high_mps: float) -> str:
     """``10-15`` (km/h), or ``no odometry`` for windows without a speed."""
@@ -267,3 +270,64 @@ def quality_table(quality: Mapping[str, Mapping[str, int]], resets: int = 0) -> 
         rows.append(Row({'stream': name, 'flags': text}, 'bad' if flags else 'good'))
     note = f'{len(quality)} stream(s); restarts of the analysis (clock jumps, loops): {resets}'
     return Table('Data quality', QUALITY_COLUMNS, tuple(rows), note)
+
+
+PSD_PEAK_COLUMNS = (
+    Column('location', 'location'),
+    Column('axis', 'axis'),
+    num('measured_frequency', 'measured f (Hz)', 2),
+    num('twin_frequency', 'twin f (Hz)', 2),
+    num('frequency_difference', 'twin - measured (Hz)', 2),
+    num('measured_bandwidth', 'measured bandwidth (Hz)', 3),
+    num('twin_bandwidth', 'twin bandwidth (Hz)', 3),
+    num('measured_amplitude', 'measured amplitude (m/s^2)', 3),
+    num('twin_amplitude', 'twin amplitude (m/s^2)', 3),
+    num('resolution', 'resolution (Hz)', 3),
+    Column('note', 'note'),
+)
+
+
+def _peak_value(row: Mapping[str, object] | None, key: str) -> float:
+    value = row.get(key) if row is not None else None
+    return float(value) if isinstance(value, int | float) and not isinstance(value, bool) else math.nan
+
+
+def psd_peak_table(peaks: Sequence[Mapping[str, object]], band: tuple[float, float]) -> Table:
+    """The response PSD main peaks (seed 002's comparison): one row per location, measured beside twin.
+
+    ``peaks`` are the rows of :meth:`railtwin.analysis.psdpeak.PeakCollector.results` (one per
+    source and location: the peak's values, or ``error`` when a record has none).
+    """
+    by_place: dict[tuple[str, str], dict[str, Mapping[str, object]]] = {}
+    for p in peaks:
+        by_place.setdefault((str(p['location']), str(p.get('axis', ''))), {})[str(p['source'])] = p
+    rows = []
+    for (location, axis), sources in by_place.items():
+        m, t = sources.get('measured'), sources.get('sim')
+        f_m, f_t = _peak_value(m, 'frequency'), _peak_value(t, 'frequency')
+        errors = [f'{LABEL.get(s, s)}: {p["error"]}' for s, p in sorted(sources.items()) if 'error' in p]
+        res = [v for v in (_peak_value(m, 'resolution'), _peak_value(t, 'resolution')) if math.isfinite(v)]
+        rows.append(
+            Row(
+                {
+                    'location': location,
+                    'axis': axis,
+                    'measured_frequency': f_m,
+                    'twin_frequency': f_t,
+                    'frequency_difference': f_t - f_m,
+                    'measured_bandwidth': _peak_value(m, 'bandwidth'),
+                    'twin_bandwidth': _peak_value(t, 'bandwidth'),
+                    'measured_amplitude': _peak_value(m, 'amplitude'),
+                    'twin_amplitude': _peak_value(t, 'amplitude'),
+                    'resolution': max(res) if res else math.nan,
+                    'note': '; '.join(errors),
+                },
+                'bad' if errors else '',
+            )
+        )
+    note = (
+        f'main peak of the Welch PSD of the whole record in {band[0]:g}-{band[1]:g} Hz and its half-power '
+        '(-3 dB) bandwidth; the bandwidth cannot be narrower than about 1.44 x the resolution (Hann); '
+        '"-" where a peak does not close inside the band or a source is missing'
+    )
+    return Table('Response PSD main peak (as seed 002)', PSD_PEAK_COLUMNS, tuple(rows), note)

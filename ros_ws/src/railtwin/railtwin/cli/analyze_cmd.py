@@ -267,17 +267,16 @@ def _config(args: argparse.Namespace) -> AnalysisConfig:
 
 @dataclass(frozen=True)
 class Analysis:
-    """What one analysis of a bag gives: the outcome, the plot input and the PSD peaks."""
+    """What one analysis of a bag gives: the outcome (PSD peaks included) and the plot input."""
 
     outcome: Outcome
     plots: PlotInput
-    peaks: list[dict[str, object]]
 
 
 def run(args: argparse.Namespace) -> int:
     """Analyse the bag; print detections, root cause, comparison and data quality."""
     done = analyze(args)
-    return _print(args, done.outcome, done.plots, done.peaks)
+    return _print(args, done.outcome, done.plots)
 
 
 def analyze(args: argparse.Namespace) -> Analysis:  # noqa: C901  # the command's one flow
@@ -332,9 +331,9 @@ def analyze(args: argparse.Namespace) -> Analysis:  # noqa: C901  # the command'
         peaks = PeakCollector(args.psd_peak, args.psd_segment_s)
         _feed(analyzer, history, heapq.merge(*streams, key=lambda e: e[0]), total, args, peaks=peaks)
         custom_data = main.custom_data
-    out = _outcome(args, analyzer, twin, radius, spacings, custom_data=custom_data)
+    out = _outcome(args, analyzer, twin, radius, spacings, custom_data=custom_data, peaks=peaks)
     plots = PlotInput(analyzer, layout, history, out.verdict, twin.modes, radius)
-    return Analysis(out, plots, peaks.results(*args.psd_band))
+    return Analysis(out, plots)
 
 
 def _feed(
@@ -377,6 +376,7 @@ def _outcome(
     spacings: dict[str, float],
     *,
     custom_data: dict[str, str],
+    peaks: PeakCollector,
 ) -> Outcome:
     findings = an.all_findings()
     roots = an.root_causes()
@@ -407,16 +407,18 @@ def _outcome(
         synthetic=synthetic,
         synthetic_note=note,
         notes=tuple(an.notes),
+        psd_peaks=peaks.results(*args.psd_band),
+        psd_band=(float(args.psd_band[0]), float(args.psd_band[1])),
     )
 
 
-def _print(args: argparse.Namespace, out: Outcome, plots: PlotInput, peaks: list[dict[str, object]]) -> int:
+def _print(args: argparse.Namespace, out: Outcome, plots: PlotInput) -> int:
     if args.report:
         from railtwin.report.writer import write_report  # noqa: PLC0415  # plotly and matplotlib only here
 
         write_report(Path(args.report), out, plots, f'railtwin analyze {Path(args.bag).name}')
     if args.json:
-        print_json({**out.as_json(), 'psd_peaks': peaks, 'report': args.report})
+        print_json({**out.as_json(), 'report': args.report})
         return 0
     if out.synthetic:
         print(f'SYNTHETIC DATA: {out.synthetic_note}')
@@ -435,7 +437,6 @@ def _print(args: argparse.Namespace, out: Outcome, plots: PlotInput, peaks: list
         print_table(table.headers, table.text_rows())
         if table.note:
             print(table.note)
-    _print_peaks(peaks, args.psd_band)
     if args.report:
         print(f'\nreport: {Path(args.report) / "index.html"}')
     return 0
@@ -469,32 +470,5 @@ def _print_fixes(out: Outcome) -> None:
                 f'{f.wz_after:.2f}',
             ]
             for i, f in enumerate(out.fixes, 1)
-        ],
-    )
-
-
-def _print_peaks(peaks: list[dict[str, object]], band: tuple[float, float]) -> None:
-    """The response PSD main peaks, measured and twin side by side (seed 002's comparison)."""
-    if not peaks:
-        return
-    print(f'\nResponse PSD main peak ({band[0]:g}-{band[1]:g} Hz; half-power bandwidth)')
-
-    def cell(row: dict[str, object], key: str) -> object:
-        value = row.get(key)
-        return round(value, 3) if isinstance(value, float) else ('-' if value is None else value)
-
-    print_table(
-        ['source', 'location', 'f (Hz)', 'bandwidth (Hz)', 'amplitude (m/s^2)', 'resolution (Hz)', 'note'],
-        [
-            [
-                r['source'],
-                r['location'],
-                cell(r, 'frequency'),
-                cell(r, 'bandwidth'),
-                cell(r, 'amplitude'),
-                cell(r, 'resolution'),
-                r.get('error', ''),
-            ]
-            for r in peaks
         ],
     )

@@ -2,13 +2,18 @@
 
 - speed per source (m/s, with its stamp);
 - the latest spectrum per (source, location, channel) of the first analysis band (Hz, m/s^2);
-- a live speed-frequency map of one watched channel per source (the same
+- a time-scrolling spectrogram of one watched channel per source (frequency against record
+  time, newest at the right: :class:`~railtwin.live.spectrogram.Spectrogram`);
+- beside it, the live speed-frequency map of that channel (the same
   :class:`~railtwin.analysis.speed.SpeedFrequencyMap` the offline report draws), filling as
   the run moves through its speeds;
+- the waveform of the watched channel per source over the last seconds, as the minimum and
+  maximum of each pixel column (:class:`~railtwin.live.traces.Envelope`);
 - the active findings and the latest diagnostics status per name.
 
-Everything is bounded: one spectrum per channel, fixed-size maps, one status per name. A lock
-guards it: the ROS callbacks write, the HTTP thread takes :meth:`LiveState.snapshot`.
+Everything is bounded: one spectrum per channel, fixed-size maps, rings and envelopes, one status
+per name. A lock guards it: the ROS callbacks write, the HTTP thread takes :meth:`LiveState.snapshot`.
+The watched channel can change while running (:meth:`LiveState.watch`): its views start again.
 """
 
 from __future__ import annotations
@@ -24,14 +29,15 @@ import numpy as np
 import numpy.typing as npt
 
 from railtwin.analysis.speed import SpeedFrequencyMap
+from railtwin.live.image import db, rgb
+from railtwin.live.spectrogram import Spectrogram
+from railtwin.live.traces import Envelope
 from railtwin.units import mps_to_kmh
 
 F32 = npt.NDArray[np.float32]
 
 #: Levels of diagnostic_msgs/DiagnosticStatus by code.
 LEVELS = {0: 'OK', 1: 'WARN', 2: 'ERROR', 3: 'STALE'}
-#: dB reference (ISO 1683): 1 um/s^2.
-_DB_REF = 1e-6
 
 
 @dataclass(frozen=True)
@@ -46,6 +52,7 @@ class SpectrumUpdate:
     frequencies: F32
     amplitude: F32
     dominant_frequency: float
+    stamp_s: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -72,6 +79,10 @@ class LiveState:
         speed_step: Speed bin (m/s).
         freq_max: Upper frequency of the map (Hz).
         freq_step: Frequency bin (Hz).
+        columns: Spectrogram columns kept (one per spectrum: 120 s of the record at the low
+            band's 1 s update).
+        trace_span_s: Span of the waveform envelope (s of the record).
+        trace_columns: Pixel columns of the envelope over that span.
     """
 
     def __init__(
@@ -82,9 +93,17 @@ class LiveState:
         speed_step: float = 0.5,
         freq_max: float = 20.0,
         freq_step: float = 0.25,
+        columns: int = 120,
+        trace_span_s: float = 20.0,
+        trace_columns: int = 400,
     ) -> None:
         self.watch_channel = watch_channel
         self._lock = threading.Lock()
+        self._gram_shape = (columns, freq_max, freq_step)
+        self._trace_shape = (trace_span_s, trace_columns)
+        self._grams: dict[str, Spectrogram] = {}
+        self._envelopes: dict[str, Envelope] = {}
+        self._watch_place: tuple[str, str] | None = None  # (location, axis) of the watched channel
         self._speed: dict[str, tuple[float, float]] = {}
         self._spectra: dict[tuple[str, str, int], SpectrumUpdate] = {}
         self._maps: dict[str, SpeedFrequencyMap] = {}
@@ -105,16 +124,65 @@ class LiveState:
             self._speed[source] = (stamp_s, speed)
             self._updates += 1
 
+    def _new_gram(self) -> Spectrogram:
+        columns, freq_max, freq_step = self._gram_shape
+        return Spectrogram(columns, freq_max=freq_max, freq_step=freq_step)
+
+    def _new_envelope(self) -> Envelope:
+        return Envelope(*self._trace_shape)
+
+    def watch(self, channel: int) -> None:
+        """Watch another channel: its spectrogram, map and waveform start empty."""
+        with self._lock:
+            if channel != self.watch_channel:
+                self.watch_channel = channel
+                self._maps.clear()
+                self._grams.clear()
+                self._envelopes.clear()
+                self._watch_place = None
+                self._updates += 1
+
     def on_spectrum(self, s: SpectrumUpdate) -> None:
         """A spectrum of one channel."""
         with self._lock:
             self._spectra[(s.source, s.location, s.channel)] = s
-            if s.channel == self.watch_channel and math.isfinite(s.speed):
-                smap = self._maps.get(s.source)
-                if smap is None:
-                    smap = self._maps[s.source] = SpeedFrequencyMap(**self._map_args)
-                smap.add(s.speed, s.frequencies.astype(np.float64), s.amplitude)
+            if s.channel == self.watch_channel:
+                self._watch_place = (s.location, s.axis)
+                if math.isfinite(s.stamp_s):
+                    gram = self._grams.get(s.source)
+                    if gram is None:
+                        gram = self._grams[s.source] = self._new_gram()
+                    gram.add(s.stamp_s, s.speed, s.frequencies, s.amplitude)
+                if math.isfinite(s.speed):
+                    smap = self._maps.get(s.source)
+                    if smap is None:
+                        smap = self._maps[s.source] = SpeedFrequencyMap(**self._map_args)
+                    smap.add(s.speed, s.frequencies.astype(np.float64), s.amplitude)
             self._updates += 1
+
+    def on_samples(  # noqa: PLR0917  # one block's fields, as the message carries them
+        self, source: str, location: str, axes: Sequence[str], t0_s: float, rate: float, samples: F32
+    ) -> None:
+        """A block of samples (samples x columns, one column per axis) of one location.
+
+        Only the watched channel's column is kept (as its min/max envelope); the watched
+        channel's place is learned from its spectra (or set by :meth:`place_watch`).
+        """
+        with self._lock:
+            if self._watch_place is None or self._watch_place[0] != location:
+                return
+            axis = self._watch_place[1]
+            if axis not in axes:
+                return
+            env = self._envelopes.get(source)
+            if env is None:
+                env = self._envelopes[source] = self._new_envelope()
+            env.add(t0_s, rate, samples[:, list(axes).index(axis)])
+
+    def place_watch(self, location: str, axis: str) -> None:
+        """Where the watched channel sits (so its waveform starts before its first spectrum)."""
+        with self._lock:
+            self._watch_place = (location, axis)
 
     def on_finding(self, f: FindingUpdate) -> None:
         """A finding raised, updated or cleared."""
@@ -138,8 +206,17 @@ class LiveState:
             smap = self._maps.get(source)
             if smap is None:
                 return None
-            level = _db(smap.mean())
-        return _rgb(level[:, ::-1].T)
+            level = db(smap.mean())
+        return rgb(level[:, ::-1].T)
+
+    def spectrogram_image(self, source: str = 'measured') -> npt.NDArray[np.uint8] | None:
+        """The spectrogram of a source as an RGB image, or None before its first spectrum.
+
+        Rows: frequency, top = highest; columns: time, newest at the right.
+        """
+        with self._lock:
+            gram = self._grams.get(source)
+            return None if gram is None else gram.image()
 
     def snapshot(self) -> dict[str, object]:
         """Everything the page shows, as JSON-able data (NaN as None)."""
@@ -162,6 +239,15 @@ class LiveState:
                 for s in sorted(self._spectra.values(), key=lambda s: (s.location, s.channel, s.source))
             ]
             maps = {src: _map_json(m) for src, m in sorted(self._maps.items())}
+            newest: dict[str, float] = {}
+            for sp in self._spectra.values():
+                if math.isfinite(sp.stamp_s):
+                    newest[sp.source] = max(newest.get(sp.source, -math.inf), sp.stamp_s)
+            # Time axes run up to 0 s at the newest data of any source (scrolling to the left).
+            ends = [env.latest_s for env in self._envelopes.values()] + list(newest.values())
+            ref = max((t for t in ends if math.isfinite(t)), default=0.0)
+            grams = {src: _gram_json(g, ref) for src, g in sorted(self._grams.items())}
+            traces = {src: _envelope_json(env, ref) for src, env in sorted(self._envelopes.items())}
             findings = [
                 {
                     'source': f.source,
@@ -181,9 +267,13 @@ class LiveState:
                 'updates': self._updates,
                 'uptime_s': round(time.monotonic() - self._started, 1),
                 'watch_channel': self.watch_channel,
+                'newest_spectrum_s': {src: round(t, 3) for src, t in sorted(newest.items())},
+                'time_ref_s': round(ref, 3),
                 'speed': speed,
                 'spectra': spectra,
                 'maps': maps,
+                'spectrograms': grams,
+                'traces': traces,
                 'findings': findings,
                 'diagnostics': diagnostics,
             }
@@ -197,14 +287,8 @@ def _round(values: Sequence[float] | npt.NDArray[np.floating[Any]], digits: int)
     return [round(float(v), digits) if math.isfinite(v) else None for v in values]
 
 
-def _db(amp: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-    with np.errstate(divide='ignore', invalid='ignore'):
-        out = 20.0 * np.log10(amp / _DB_REF)
-    return np.where(np.isfinite(out), out, np.nan)
-
-
 def _map_json(smap: SpeedFrequencyMap) -> dict[str, object]:
-    level = _db(smap.mean())
+    level = db(smap.mean())
     rows = np.isfinite(level).any(axis=1)
     if not rows.any():
         return {'speed_kmh': [], 'frequency_hz': [], 'db': []}
@@ -218,23 +302,20 @@ def _map_json(smap: SpeedFrequencyMap) -> dict[str, object]:
     }
 
 
-# Viridis at 9 stops (matplotlib's data), linearly interpolated: no matplotlib in the node.
-_VIRIDIS = np.array(
-    [
-        [68, 1, 84], [71, 44, 122], [59, 81, 139], [44, 113, 142], [33, 144, 141],
-        [39, 173, 129], [92, 200, 99], [170, 220, 50], [253, 231, 37],
-    ],
-    dtype=np.float64,
-)  # fmt: skip
+def _gram_json(gram: Spectrogram, ref_s: float) -> dict[str, object]:
+    level = gram.levels()
+    return {
+        'time_s': _round(gram.times() - ref_s, 3),
+        'speed_kmh': _round(mps_to_kmh(gram.speeds()), 2),
+        'frequency_hz': _round(gram.frequencies, 3),
+        'db': [_round(row, 1) for row in level],  # rows: frequency; columns: time, oldest first
+        'restarts': gram.restarts,
+    }
 
 
-def _rgb(level: npt.NDArray[np.float64], span_db: float = 60.0) -> npt.NDArray[np.uint8]:
-    """RGB of dB levels: viridis over the top ``span_db``, missing cells black."""
-    top = np.nanmax(level) if np.isfinite(level).any() else 0.0
-    x = np.clip((level - (top - span_db)) / span_db, 0.0, 1.0) * (len(_VIRIDIS) - 1)
-    x = np.nan_to_num(x, nan=-1.0)
-    i = np.clip(np.floor(x).astype(np.int64), 0, len(_VIRIDIS) - 2)
-    frac = (x - i)[..., None]
-    rgb = _VIRIDIS[i] * (1 - frac) + _VIRIDIS[i + 1] * frac
-    rgb[x < 0] = 0.0
-    return rgb.astype(np.uint8)
+def _envelope_json(env: Envelope, ref_s: float) -> dict[str, object]:
+    t, lo, hi = env.columns()
+    # A missing column (a block the viewer's QoS dropped) is a gap in the line, not a bridge.
+    gaps = np.flatnonzero(np.diff(t) > 1.5 * env.dt) + 1
+    t, lo, hi = (np.insert(a, gaps, np.nan) for a in (t - ref_s, lo, hi))
+    return {'time_s': _round(t, 3), 'min': _round(lo, 5), 'max': _round(hi, 5)}

@@ -14,7 +14,13 @@ from dataclasses import dataclass, field
 from railtwin.analysis.compare import ComparisonRow
 from railtwin.analysis.detectors import ModeLike
 from railtwin.analysis.findings import Finding
-from railtwin.analysis.results import Table, comparison_table, detections_table, quality_table
+from railtwin.analysis.results import (
+    Table,
+    comparison_table,
+    detections_table,
+    psd_peak_table,
+    quality_table,
+)
 from railtwin.analysis.rootcause import RootCause
 from railtwin.analysis.verdict import Verdict
 from railtwin.report.fixes import Fix
@@ -51,6 +57,8 @@ class Outcome:
         synthetic_note: How it was made, in the bag's words.
         notes: What the analysis adapted to the data (bands a stream's rate cannot carry, a
             sample rate overridden at import), one line each.
+        psd_peaks: Response PSD main peaks (``--psd-peak``), one row per source and location.
+        psd_band: Band of the peak search (Hz).
     """
 
     bag: str
@@ -69,12 +77,16 @@ class Outcome:
     synthetic: bool = False
     synthetic_note: str = ''
     notes: Sequence[str] = field(default=())
+    psd_peaks: Sequence[Mapping[str, object]] = field(default=())
+    psd_band: tuple[float, float] = (0.5, 15.0)
 
     def tables(self) -> list[Table]:
-        """Detections, measured vs twin (when there is a twin), data quality: in this order."""
+        """Detections, measured vs twin (when there is a twin), PSD peaks (when asked), data quality."""
         out = [detections_table(self.findings)]
         if self.comparison:
             out.append(comparison_table(self.comparison))
+        if self.psd_peaks:
+            out.append(psd_peak_table(self.psd_peaks, self.psd_band))
         out.append(quality_table(self.quality, self.resets))
         return out
 
@@ -110,6 +122,7 @@ class Outcome:
             'resets': self.resets,
             'tables': [t.as_dict() for t in self.tables()],
             'notes': list(self.notes),
+            'psd_peaks': [dict(p) for p in self.psd_peaks],
         }
 
 

@@ -33,6 +33,7 @@ tr.good td:last-child{background:#e3f4e3}tr.bad td:last-child{background:#fbe3e3
 tr.active td:nth-child(3){font-weight:bold}
 figure{margin:1em 0}figcaption{font-size:13px;color:#444}
 .note{font-size:13px;color:#444}
+.notes{background:#fff8e1;border-left:6px solid #e0a800;padding:.3em 1.2em;margin:.6em 0;font-size:14px}
 img.print{display:none;max-width:100%}
 @media print{header{position:static}.plotly-fig{display:none}img.print{display:block}}
 """
@@ -54,6 +55,8 @@ class PageInput:
         root_lines: One line per source of the root cause.
         tables: Detections, comparison, quality.
         figures: (figure, interactive div, PNG file name).
+        notes: What the analysis adapted to the data (bands a stream's rate cannot carry, a sample
+            rate forced at import), one line each: shown before the answer, which they qualify.
     """
 
     title: str
@@ -67,6 +70,7 @@ class PageInput:
     root_lines: Sequence[str]
     tables: Sequence[Table]
     figures: Sequence[tuple[Figure, str, str]]
+    notes: Sequence[str] = ()
 
 
 def e(text: object) -> str:
@@ -171,13 +175,20 @@ def render(page: PageInput, plotly_js: str) -> str:
         for f, div, png in page.figures
     )
     roots = ''.join(f'<li>{e(line)}</li>' for line in page.root_lines)
+    notes = (
+        '<div class="notes" id="analysis-notes"><h3>How the analysis adapted to the data</h3><ul>'
+        + ''.join(f'<li>{e(line)}</li>' for line in page.notes)
+        + '</ul></div>'
+        if page.notes
+        else ''
+    )
     tables = ''.join(table_html(t, f'table-{i}') for i, t in enumerate(page.tables))
     return (
         '<!DOCTYPE html><html lang="en"><head><meta charset="utf-8">'
         f'<meta name="viewport" content="width=device-width"><title>{e(page.title)}</title>'
         f'<style>{_STYLE}</style><script>{plotly_js}</script></head><body>'
         f'<header><h1 style="margin:.2em 0;font-size:22px">{e(page.title)}</h1><nav>{nav}</nav></header>'
-        f'{banner}<p class="note">bag: {e(page.bag)}; twin: {e(page.twin)}</p>'
+        f'{banner}<p class="note">bag: {e(page.bag)}; twin: {e(page.twin)}</p>{notes}'
         '<section id="answer"><h2>Answer</h2>'
         f'<div class="answer" id="verdict"><h3>What shakes the car</h3>{_verdict(page.verdict)}</div>'
         '<div class="answer" id="fix"><h3>What would fix '

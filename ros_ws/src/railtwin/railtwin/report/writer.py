@@ -42,6 +42,7 @@ def write_report(directory: Path, outcome: Outcome, plots: PlotInput, title: str
             root_lines=outcome.root_lines(),
             tables=outcome.tables(),
             figures=figures,
+            notes=outcome.notes,
         )
         index = directory / 'index.html'
         index.write_text(render(page, plotly_js()), encoding='utf-8')
