@@ -17,6 +17,17 @@ wall time after a warm-up:
   50 Hz of the record in that window holds (a viewer's QoS drops blocks under load: gaps).
 
 Baseline in the same run: the same trial without live_view (``cpu_share.analysis_node`` alone).
+
+``split_spectra``: what analysis_node's per-channel spectrum topics cost it, at ``SPLIT_RATE``
+with both sources configured (102 split topics advertised; the replay feeds the measured ones,
+51 of them published) and a subscriber here on ``/analysis/spectrum`` in every case: ``off``
+(the default), ``on, none subscribed`` and ``on, all subscribed`` (best effort, as a viewer
+would; the case the split was first built for, every topic read). The figure is
+``cpu_s_per_data_s``: analysis_node's user+system CPU seconds (``/proc`` through psutil) per
+second of record the replay's clock advanced in the window; the cases are interleaved
+``SPLIT_REPEATS`` times so that a change of the machine's load hits each alike, and
+``spectra_per_data_s`` counts what reached the aggregated subscriber (a node falling behind
+publishes fewer).
 Each trial leases its own ROS domain. Not a test: a loaded machine gives worse figures, and the
 nodes inherit the niceness of ``make bench`` (recorded in the document: at nice 19 on a loaded
 machine they get a small share of a core, and drop blocks of the best-effort viewer streams).
@@ -36,9 +47,11 @@ from pathlib import Path
 from typing import Any
 
 import psutil
+from railtwin.analysis.config import HIGH_BAND, LOW_BAND
 from railtwin.domains import leased_domain
+from railtwin.layout import load_layout
 from railtwin.processes import ISOLATION_ENV, NodeSpec, ros_env, start, stop
-from railtwin.topics import odom_topic, trace_topic
+from railtwin.topics import SOURCES, SPECTRUM_TOPIC, odom_topic, spectrum_topic, trace_topic
 
 ROOT = Path(__file__).resolve().parents[1]
 BAG = ROOT / 'bags' / 'suspended_monorail_reference'
@@ -48,6 +61,10 @@ WINDOW_S = 20.0
 TRACE_HZ = 50.0
 #: A lag below minus this (record s) is a replay loop, not a lag.
 MAX_LAG_S = 60.0
+#: Replay rate of the split_spectra comparison (the soak's rate) and its interleaved repeats.
+SPLIT_RATE = 10.0
+SPLIT_REPEATS = 2
+SPLIT_CASES = ('off', 'on, none subscribed', 'on, all subscribed')
 
 
 def _free_port() -> int:
@@ -68,7 +85,10 @@ def _quantiles(values: list[float], digits: int = 3) -> dict[str, float | int | 
 
 
 class _Clock:
-    """The replay's /clock and the floor trace, in a ROS client of the bench process."""
+    """The replay's /clock and the floor trace, in a ROS client of the bench process.
+
+    ``record_s`` sums the clock's forward steps (a replay loop's jump back adds nothing).
+    """
 
     def __init__(self, domain: int) -> None:
         import rclpy  # noqa: PLC0415  # only this section needs ROS in the bench process
@@ -86,14 +106,35 @@ class _Clock:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.now_s = float('nan')
+        self.record_s = 0.0
         self.traces = 0
+        self.spectra = 0
+        self._qos = qos_profile_sensor_data
         self.node.create_subscription(Clock, '/clock', self._on_clock, 10)
         self.node.create_subscription(
             Vector3Stamped, trace_topic('measured', 'floor/mid'), self._on_trace, qos_profile_sensor_data
         )
 
     def _on_clock(self, m: Any) -> None:
-        self.now_s = m.clock.sec + m.clock.nanosec * 1e-9
+        now = m.clock.sec + m.clock.nanosec * 1e-9
+        if now > self.now_s:  # False while NaN and across a loop
+            self.record_s += now - self.now_s
+        self.now_s = now
+
+    def subscribe_spectra(self, topics: list[str]) -> None:
+        """Count the spectra of the aggregated topic; read the others best effort, as a viewer."""
+        from railtwin_msgs.msg import Spectrum  # noqa: PLC0415
+
+        def count(_m: Any) -> None:
+            self.spectra += 1
+
+        def drop(_m: Any) -> None:
+            pass
+
+        for topic in topics:
+            aggregated = topic == SPECTRUM_TOPIC
+            qos: Any = 100 if aggregated else self._qos
+            self.node.create_subscription(Spectrum, topic, count if aggregated else drop, qos)
 
     def _on_trace(self, _m: Any) -> None:
         self.traces += 1
@@ -227,8 +268,81 @@ class _Browser:
         self._profile.cleanup()
 
 
+def _split_topics() -> list[str]:
+    """Every per-channel spectrum topic analysis_node advertises with both sources."""
+    layout = load_layout()
+    return [
+        spectrum_topic(src, ch.location, ch.axis, band.name)
+        for src in SOURCES
+        for band in (LOW_BAND, HIGH_BAND)
+        for ch in layout.channels
+        if band.covers(ch.location)
+    ]
+
+
+def _split_trial(case: str) -> dict[str, Any]:
+    """analysis_node alone at ``SPLIT_RATE`` with the split off or on, CPU per record second."""
+    split = case != 'off'
+    with leased_domain() as domain:
+        env = ros_env(domain)
+        quiet = {'stdout': subprocess.DEVNULL, 'stderr': subprocess.DEVNULL}
+        clock = _Clock(domain)
+        clock.subscribe_spectra(
+            [SPECTRUM_TOPIC, *(_split_topics() if case.endswith('all subscribed') else [])]
+        )
+        params = {'use_sim_time': True, 'sources': list(SOURCES), 'split_spectra': split}
+        analysis = start(NodeSpec('railtwin_analysis', 'analysis_node', params=params), env, **quiet)
+        replay = {'bag': str(BAG), 'rate': SPLIT_RATE, 'loop': True, 'delay': 1.0,
+                  'wait_for_subscribers': [f'{odom_topic("measured")}:1']}  # fmt: skip
+        player = start(NodeSpec('railtwin_ros', 'replay', params=replay), env, **quiet)
+        try:
+            proc = psutil.Process(analysis.pid)
+            deadline = time.monotonic() + 240.0  # only catches a hang: the replay waits for discovery
+            while math.isnan(clock.now_s) and time.monotonic() < deadline:
+                clock.spin(0.2)
+            clock.spin(WARM_S)
+            c0, r0, n0, w0 = sum(proc.cpu_times()[:2]), clock.record_s, clock.spectra, time.monotonic()
+            clock.spin(WINDOW_S)
+            c1, r1, n1, w1 = sum(proc.cpu_times()[:2]), clock.record_s, clock.spectra, time.monotonic()
+        finally:
+            clock.close()
+            stop(player)
+            stop(analysis)
+    record = r1 - r0
+    return {
+        'split_spectra': case,
+        'window_wall_s': round(w1 - w0, 2),
+        'record_s': round(record, 2),
+        'cpu_s_per_data_s': round((c1 - c0) / record, 4) if record > 0 else None,
+        'spectra_per_data_s': round((n1 - n0) / record, 1) if record > 0 else None,
+    }
+
+
+def _split_comparison() -> dict[str, Any]:
+    trials = [_split_trial(case) for _ in range(SPLIT_REPEATS) for case in SPLIT_CASES]
+    summary: dict[str, Any] = {}
+    for case in SPLIT_CASES:
+        mine = [t for t in trials if t['split_spectra'] == case]
+        cpu = [t['cpu_s_per_data_s'] for t in mine if t['cpu_s_per_data_s'] is not None]
+        rate = [t['spectra_per_data_s'] for t in mine if t['spectra_per_data_s'] is not None]
+        summary[case] = {
+            'cpu_s_per_data_s_mean': round(statistics.fmean(cpu), 4) if cpu else None,
+            'spectra_per_data_s_mean': round(statistics.fmean(rate), 1) if rate else None,
+        }
+    return {
+        'what': f'analysis_node alone, sources measured and sim (only measured fed: 51 of 102 split topics '
+        f'published), replay at {SPLIT_RATE:g}x, a subscriber on /analysis/spectrum in every case',
+        'baseline': 'split_spectra off (the default), same run, interleaved',
+        'summary': summary,
+        'trials': trials,
+    }
+
+
 def run_live_view_benchmark() -> dict[str, Any]:
-    """The live view at 1x, 10x and 20x, and analysis_node alone at 20x as the baseline."""
+    """The live view at 1x, 10x and 20x, analysis_node alone at 20x as the baseline.
+
+    And what analysis_node's split spectrum topics cost it (``split_spectra``).
+    """
     trials = [_trial(rate, live=True) for rate in RATES]
     baseline = _trial(RATES[-1], live=False)
     return {
@@ -237,4 +351,5 @@ def run_live_view_benchmark() -> dict[str, Any]:
         'baseline': 'analysis_node alone at the top rate, same bag (cpu_share.analysis_node)',
         'trials': trials,
         'baseline_trial': baseline,
+        'split_spectra': _split_comparison(),
     }

@@ -2,9 +2,10 @@
 
 Subscribes to the ``/measured/...`` and ``/sim/...`` block topics of the layout (either or
 both) and their odometry, feeds them to the core :class:`railtwin.analysis.engine.Analyzer`,
-and publishes what it returns: the spectra, one topic per channel and analysis band
-(``/analysis/<source>/<location>/<axis>/<band>/spectrum``, decimated for viewers unless
-``full_spectra``; advertised at start for every channel a band covers),
+and publishes what it returns: the spectra on ``/analysis/spectrum`` (every source, channel and
+band; decimated for viewers unless ``full_spectra``) and, with ``split_spectra``, also one topic
+per channel and band (``/analysis/<source>/<location>/<axis>/<band>/spectrum``, advertised at
+start for every channel a band covers, published only while someone subscribes to it),
 ``/analysis/detections`` (latched: late joiners see the active findings),
 ``/analysis/comparison``, and ``/diagnostics`` with one status per sensor location and per
 detector (OK/WARN/ERROR/STALE; STALE when a stream stops) plus the ranked root cause.
@@ -33,6 +34,7 @@ from railtwin.topics import (
     DETECTION_TOPIC,
     DIAGNOSTICS_TOPIC,
     SOURCES,
+    SPECTRUM_TOPIC,
     accel_topic,
     odom_topic,
     spectrum_topic,
@@ -117,6 +119,15 @@ SPECS = (
         'full_spectra', default=False, description='publish every spectral line, not the decimated view'
     ),
     ParamSpec(
+        'split_spectra',
+        default=False,
+        description='also publish each channel and band on its own topic '
+        '(/analysis/<source>/<location>/<axis>/<band>/spectrum, while subscribed), for viewers '
+        'that plot a topic without a filter; off: /analysis/spectrum only (the split costs '
+        'CPU per advertised topic, see the README)',
+        read_only=True,
+    ),
+    ParamSpec(
         'stale_timeout',
         1.5,
         'a stream silent this long is STALE (s of the node clock)',
@@ -180,17 +191,22 @@ class AnalysisNode(Node):
                 topic = accel_topic(source, loc)
                 self.create_subscription(AccelBlockMsg, topic, self._on_block(source, topic), qos)
             self.create_subscription(Odometry, odom_topic(source), self._on_odom(source), qos)
-        # One publisher per channel and band: a viewer plots a topic without a filter, and a
-        # consumer of one channel (run_status) is not sent the others.
-        self._spectrum_pubs = {
-            (source, band.name, ch.number): self.create_publisher(
-                Spectrum, spectrum_topic(source, ch.location, ch.axis, band.name), 10
-            )
-            for source in sources
-            for band in bands
-            for ch in layout.channels
-            if band.covers(ch.location)
-        }
+        self._spectrum_pub = self.create_publisher(Spectrum, SPECTRUM_TOPIC, 50)
+        # Opt-in: 102 more writers (both sources) cost discovery and, published, serialisation
+        # per message; a topic nobody subscribes to is advertised (viewers list it) but skipped.
+        self._split_pubs = (
+            {
+                (source, band.name, ch.number): self.create_publisher(
+                    Spectrum, spectrum_topic(source, ch.location, ch.axis, band.name), 10
+                )
+                for source in sources
+                for band in bands
+                for ch in layout.channels
+                if band.covers(ch.location)
+            }
+            if p['split_spectra']
+            else {}
+        )
         self._detection_pub = self.create_publisher(Detection, DETECTION_TOPIC, LATCHED_QOS)
         self._comparison_pub = self.create_publisher(Comparison, COMPARISON_TOPIC, LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
@@ -259,9 +275,11 @@ class AnalysisNode(Node):
             self.get_logger().warning(note)
         self._notes_logged = len(self._analyzer.notes)
         for spectrum in out.spectra:
-            self._spectrum_pubs[(spectrum.source, spectrum.band, spectrum.channel)].publish(
-                spectrum_msg(spectrum)
-            )
+            msg = spectrum_msg(spectrum)
+            self._spectrum_pub.publish(msg)
+            split = self._split_pubs.get((spectrum.source, spectrum.band, spectrum.channel))
+            if split is not None and split.get_subscription_count() > 0:
+                split.publish(msg)
         for finding in out.findings:
             self._detection_pub.publish(detection_msg(finding))
             self.get_logger().info(f'{finding.source} {finding.state}: {finding.summary}')

@@ -19,6 +19,7 @@ def spectrum_msg(s: ChannelSpectrum) -> Spectrum:
     msg.source = s.source
     msg.channel = int(s.channel)
     msg.axis = s.axis
+    msg.band = s.band
     msg.window_length = float(s.window_length)
     msg.frequency_resolution = float(s.frequency_resolution)
     msg.speed = float(s.speed)

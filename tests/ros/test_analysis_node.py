@@ -1,6 +1,6 @@
 """analysis_node as a real process: the bundled (SYNTHETIC) reference run replayed into it
 yields the wheel-eccentricity finding and the car-body resonance; a stream that stops shows
-STALE on /diagnostics.
+STALE on /diagnostics; with ``split_spectra`` each channel and band also has its own topic.
 """
 
 from __future__ import annotations
@@ -10,8 +10,9 @@ import signal
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from railtwin.bag.codec import stamp_to_ns
+from railtwin.topics import SPECTRUM_TOPIC, spectrum_topic
 from railtwin.units import mps_to_kmh
-from railtwin_msgs.msg import AccelBlock, Detection
+from railtwin_msgs.msg import AccelBlock, Detection, Spectrum
 from railtwin_ros.qos import stream_qos
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -96,3 +97,31 @@ def test_a_stream_that_stops_turns_stale(ros: RosRun, client: Node) -> None:
     for stamp, level in after_kill:
         assert (level == DiagnosticStatus.STALE) == (stamp - last_block[0] > 1.5e9), (stamp, last_block)
     assert levels.get(measured) == DiagnosticStatus.OK  # the recording's stream is still fine
+
+
+@pytest.mark.ros
+def test_split_spectra_put_each_channel_and_band_on_its_own_topic(ros: RosRun, client: Node) -> None:
+    floor = spectrum_topic('measured', 'floor/mid', 'z', 'low')
+    axle = spectrum_topic('measured', 'bogie1/axle1', 'z', 'high')
+    got: dict[str, list[Spectrum]] = {SPECTRUM_TOPIC: [], floor: [], axle: []}
+    for topic, seen in got.items():
+        client.create_subscription(Spectrum, topic, seen.append, 100)
+    ros.start(
+        'railtwin_analysis', 'analysis_node', use_sim_time=True, sources=['measured'], split_spectra=True
+    )
+    start_replay(ros, rate=1.0, start_offset=20.0)
+    assert spin_until(client, lambda: len(got[floor]) >= 2 and len(got[axle]) >= 2, 120.0), {
+        t: len(m) for t, m in got.items()
+    }
+    assert {(m.channel, m.band, m.header.frame_id, m.axis) for m in got[floor]} == {
+        (33, 'low', 'floor/mid', 'z')
+    }
+    assert {(m.band, m.header.frame_id, m.axis) for m in got[axle]} == {('high', 'bogie1/axle1', 'z')}
+    # The aggregated topic still carries every channel and both bands, each message naming its band.
+    assert {m.band for m in got[SPECTRUM_TOPIC]} == {'low', 'high'}
+    assert len({m.channel for m in got[SPECTRUM_TOPIC]}) > 2
+    # Advertised for every channel the band covers (viewers list them), not where it does not.
+    names = {name for name, _ in client.get_topic_names_and_types()}
+    assert spectrum_topic('measured', 'floor/front', 'x', 'low') in names
+    assert spectrum_topic('measured', 'floor/mid', 'z', 'high') not in names
+    assert spectrum_topic('sim', 'floor/mid', 'z', 'low') not in names  # a source not analysed

@@ -16,7 +16,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from railtwin.bag import BagReader
 from railtwin.bag.codec import stamp_to_ns
 from railtwin.layout import load_layout
-from railtwin.topics import spectrum_topic
 from railtwin_msgs.msg import Spectrum
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -86,9 +85,7 @@ def test_a_killed_analysis_node_started_again_resumes_within_one_window(ros: Ros
             if s.name == 'analysis_node: stream /measured/floor/mid':
                 ok['floor'] = s.level == DiagnosticStatus.OK
 
-    client.create_subscription(
-        Spectrum, spectrum_topic('measured', 'floor/mid', 'z', 'low'), on_spectrum, 100
-    )
+    client.create_subscription(Spectrum, '/analysis/spectrum', on_spectrum, 100)
     client.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
 
     def on_clock(m: Clock) -> None:

@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 import websockets
 from geometry_msgs.msg import Vector3Stamped
-from railtwin.topics import odom_topic, trace_topic
+from railtwin.topics import SPECTRUM_TOPIC, odom_topic, trace_topic
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
@@ -101,6 +101,10 @@ def test_live_page_and_foxglove_during_a_replay(ros: RosRun, client: Node) -> No
     steps = np.diff(np.asarray(stamps))
     assert np.median(steps) == 20_000_000  # ns: 50 Hz (blocks a viewer drops leave gaps, not jitter)
     assert np.all(np.isfinite(z))
+    # analysis_node's default: the spectra on /analysis/spectrum only, no writer per channel.
+    names = {name for name, _ in client.get_topic_names_and_types()}
+    assert SPECTRUM_TOPIC in names
+    assert not [n for n in names if n.startswith('/analysis/measured/')]
     with browser_page() as (page, errors):
         page.goto(url, timeout=TIMEOUT_S * 1000)
         # The findings as shown when everything is drawn (they clear as the run moves on).

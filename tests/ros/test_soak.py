@@ -12,8 +12,6 @@ from pathlib import Path
 import psutil
 import pytest
 from railtwin.bag.codec import stamp_to_ns
-from railtwin.layout import load_layout
-from railtwin.topics import spectrum_topics
 from railtwin_msgs.msg import AccelBlock, Spectrum
 from railtwin_ros.qos import stream_qos
 from rclpy.node import Node
@@ -58,9 +56,7 @@ def test_resident_memory_of_every_node_stays_flat(ros: RosRun, client: Node, tmp
     client.create_subscription(
         AccelBlock, '/sim/floor/mid/accel', bump('twin_blocks'), stream_qos('reliable')
     )
-    for source in ('measured', 'sim'):  # the floor's spectra of both streams (one topic per channel)
-        for topic in spectrum_topics(load_layout(), source, 'low', ['floor/mid']).values():
-            client.create_subscription(Spectrum, topic, bump('spectra'), 10)
+    client.create_subscription(Spectrum, '/analysis/spectrum', bump('spectra'), 100)
     procs = {
         'analysis_node': ros.start('railtwin_analysis', 'analysis_node', use_sim_time=True),
         'sim_node': ros.start('railtwin_sim', 'sim_node', use_sim_time=True),

@@ -31,6 +31,7 @@ from railtwin.topics import (
     IMAGE_TYPE,
     ODOMETRY_TYPE,
     SOURCES,
+    SPECTRUM_TOPIC,
     SPECTRUM_TYPE,
     SPEED_MAP_TOPIC,
     VECTOR3_STAMPED_TYPE,
@@ -46,9 +47,14 @@ LAYOUTS = Path(__file__).resolve().parents[3] / 'ros_ws' / 'src' / 'railtwin_ros
 
 
 def _published() -> dict[str, str]:
-    """Every topic of a session a viewer may plot, with its message type."""
+    """Every topic of a session a viewer may plot, with its message type.
+
+    The per-channel spectra are Foxglove channels of live_view (its band) and, with analysis_node's
+    ``split_spectra``, ROS topics.
+    """
     layout = load_layout()
     topics = {
+        SPECTRUM_TOPIC: SPECTRUM_TYPE,
         SPEED_MAP_TOPIC: IMAGE_TYPE,
         DETECTION_TOPIC: DETECTION_TYPE,
         COMPARISON_TOPIC: COMPARISON_TYPE,

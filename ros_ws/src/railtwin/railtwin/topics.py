@@ -2,15 +2,14 @@
 
 Accelerometer blocks travel on ``/<source>/<location>/accel`` and vehicle odometry on
 ``/<source>/odom``, with ``source`` either ``measured`` (a recording) or ``sim`` (the twin).
-The spectra of the analysis travel one channel and band per topic,
-``/analysis/<source>/<location>/<axis>/<band>/spectrum`` (e.g.
-``/analysis/measured/floor/mid/z/low/spectrum``), so a viewer plots one without a filter and a
-consumer of one channel is not sent the other 77.
+The spectra of the analysis travel together on ``/analysis/spectrum`` (every source, channel
+and band; each message names them), and, when analysis_node's ``split_spectra`` asks for it,
+also one channel and band per topic, ``/analysis/<source>/<location>/<axis>/<band>/spectrum``
+(e.g. ``/analysis/measured/floor/mid/z/low/spectrum``), so a viewer plots one without a filter.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from typing import Literal, get_args
 
 from railtwin.errors import RailtwinError
@@ -26,7 +25,8 @@ SPECTRUM_TYPE = 'railtwin_msgs/msg/Spectrum'
 DETECTION_TYPE = 'railtwin_msgs/msg/Detection'
 COMPARISON_TYPE = 'railtwin_msgs/msg/Comparison'
 
-#: Topics of the analysis outputs (the spectra: :func:`spectrum_topic`).
+#: Topics of the analysis outputs (the per-channel spectra: :func:`spectrum_topic`).
+SPECTRUM_TOPIC = '/analysis/spectrum'
 DETECTION_TOPIC = '/analysis/detections'
 COMPARISON_TOPIC = '/analysis/comparison'
 #: Latched std_msgs/String (JSON): the twin's parameters identified online as they settle.
@@ -68,18 +68,6 @@ def parse_accel_topic(topic: str) -> tuple[Source, str] | None:
 def spectrum_topic(source: str, location: str, axis: str, band: str) -> str:
     """The spectrum topic of one channel in one band, e.g. ``/analysis/sim/floor/mid/z/low/spectrum``."""
     return f'/analysis/{_check_source(source)}/{location}/{axis}/{band}/spectrum'
-
-
-def spectrum_topics(
-    layout: Layout, source: str, band: str, locations: Iterable[str] | None = None
-) -> dict[int, str]:
-    """The spectrum topic of every channel of the layout (or of ``locations``) in one band, by channel."""
-    wanted = None if locations is None else set(locations)
-    return {
-        ch.number: spectrum_topic(source, ch.location, ch.axis, band)
-        for ch in layout.channels
-        if wanted is None or ch.location in wanted
-    }
 
 
 #: The viewer topics of ``live_view``: images of the live maps (sensor_msgs/Image, rgb8).

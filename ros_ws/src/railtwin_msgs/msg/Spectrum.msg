@@ -11,6 +11,10 @@ string source
 uint16 channel
 string axis
 
+# Analysis band of the spectrum, e.g. "low" or "high" (analysis_node's band names):
+# /analysis/spectrum carries every band, and a reader keeps the one it shows.
+string band
+
 # Length of the analysed window (s) and frequency spacing of the lines (Hz).
 float64 window_length
 float64 frequency_resolution

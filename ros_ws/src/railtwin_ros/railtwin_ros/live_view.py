@@ -1,13 +1,14 @@
 """``live_view``: watch a running twin session in a browser and in Foxglove or PlotJuggler.
 
-Subscribes to the odometry, the analysis spectra of one band (one topic per channel,
-``/analysis/<source>/<location>/<axis>/<band>/spectrum``), ``/analysis/detections``,
-``/diagnostics`` and the block streams of the traced locations, and offers them three ways:
+Subscribes to the odometry, the analysis spectra (``/analysis/spectrum``, the spectra of one
+band kept), ``/analysis/detections``, ``/diagnostics`` and the block streams of the
+traced locations, and offers them three ways:
 
 - a page on ``http://127.0.0.1:<port>/`` (core ``railtwin.live``): live speed, spectra per
   location for measured and twin, a time-scrolling spectrogram and the speed-frequency map of
   the watched channel, its waveform (min/max per pixel column), active findings, diagnostics;
-- ROS topics a viewer plots without filters, beside the analysis's own per-channel spectra:
+- ROS topics a viewer plots without filters (the analysis's own per-channel spectra are
+  analysis_node's ``split_spectra``):
   ``/view/<source>/<location>/trace`` (``geometry_msgs/Vector3Stamped``, m/s^2 per axis, one
   message per output sample: the acceleration low-passed and decimated to ``trace_rate``, see
   :class:`railtwin.live.traces.TraceDecimator`; NaN for an axis the stream does not carry),
@@ -16,8 +17,10 @@ Subscribes to the odometry, the analysis spectra of one band (one topic per chan
   image of the measured speed-frequency map: x speed, y frequency);
 - Foxglove's WebSocket protocol on ``ws://127.0.0.1:<foxglove_port>`` from Foxglove's own SDK:
   the same topics as JSON channels shaped like the ROS messages (so one layout's message paths
-  serve a live session and the recorded bag), the images as ``foxglove.RawImage``, logged at
-  their header stamps.
+  serve a live session and the recorded bag), the spectra of the band one channel per channel
+  named as the split topics (``/analysis/<source>/<location>/<axis>/<band>/spectrum``, made
+  here from ``/analysis/spectrum``: the analysis pays for no extra topic), the images as
+  ``foxglove.RawImage``, logged at their header stamps.
 
 Nothing a client sends changes anything by default: the page is GET-only and the Foxglove
 server is started without capabilities. ``foxglove_capabilities`` switches some on explicitly
@@ -51,6 +54,7 @@ from railtwin.topics import (
     DIAGNOSTICS_TOPIC,
     ODOMETRY_TYPE,
     SOURCES,
+    SPECTRUM_TOPIC,
     SPECTRUM_TYPE,
     SPEED_MAP_TOPIC,
     VECTOR3_STAMPED_TYPE,
@@ -66,6 +70,7 @@ from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
 from railtwin_ros.lifecycle import run_node
@@ -73,6 +78,9 @@ from railtwin_ros.params import ParamSpec, declare, refusal
 from railtwin_ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, stream_qos
 
 MAP_TOPIC = SPEED_MAP_TOPIC
+#: Spectra held for the page between two takes: one analysis poll's burst of the shown band at
+#: 20x, both sources (0.25 s of wall time x 20 x 39 channels x 2 sources = 390), with margin.
+SPECTRUM_DEPTH = 500
 #: Locations traced by default: the ones the shipped layouts plot.
 TRACED = ('floor/mid', 'floor/front', 'bogie1/frame', 'bogie1/axle1')
 #: Foxglove capabilities that can be switched on, and what each lets a client do.
@@ -158,12 +166,16 @@ class LiveView(Node):
             )
         # Best effort: a viewer that falls behind drops spectra; it must never make the analysis
         # wait for its acknowledgements (a reliable reader that is slow holds a reliable writer).
-        viewer_qos = stream_qos('sensor_data')
+        viewer_qos = QoSProfile(
+            reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=SPECTRUM_DEPTH
+        )
+        self._band = str(p['band'])
         for source in SOURCES:
             self.create_subscription(Odometry, odom_topic(source), self._odom_cb(source), 10)
-            for ch in self._layout.channels:
-                topic = spectrum_topic(source, ch.location, ch.axis, str(p['band']))
-                self.create_subscription(Spectrum, topic, self._spectrum_cb(topic), viewer_qos)
+        # One topic for every band (rclpy of Jazzy has no content-filtered subscriptions): the
+        # callback keeps the shown band, which costs a deserialisation of the others here, never
+        # a writer per channel in the analysis.
+        self.create_subscription(Spectrum, SPECTRUM_TOPIC, self._on_spectrum, viewer_qos)
         self.create_subscription(Detection, DETECTION_TOPIC, self._on_detection, LATCHED_QOS)
         self.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, self._on_diagnostics, DIAGNOSTICS_QOS)
         for loc in sorted(self._traced | {self._layout.channel(self.state.watch_channel).location}):
@@ -228,21 +240,22 @@ class LiveView(Node):
 
         return on_odom
 
-    def _spectrum_cb(self, topic: str) -> Callable[[Spectrum], None]:
-        def on_spectrum(msg: Spectrum) -> None:
-            freqs = np.asarray(msg.frequencies, dtype=np.float32)
-            amp = np.asarray(msg.amplitude, dtype=np.float32)
-            stamp = _ns(msg.header.stamp)
-            self.state.on_spectrum(
-                SpectrumUpdate(
-                    msg.source, msg.header.frame_id, int(msg.channel), msg.axis, msg.speed, freqs, amp,
-                    msg.dominant_frequency, stamp * 1e-9,
-                )
-            )  # fmt: skip
-            if self._fox and self._fox.wants(topic):
+    def _on_spectrum(self, msg: Spectrum) -> None:
+        if msg.band != self._band:
+            return
+        freqs = np.asarray(msg.frequencies, dtype=np.float32)
+        amp = np.asarray(msg.amplitude, dtype=np.float32)
+        stamp = _ns(msg.header.stamp)
+        self.state.on_spectrum(
+            SpectrumUpdate(
+                msg.source, msg.header.frame_id, int(msg.channel), msg.axis, msg.speed, freqs, amp,
+                msg.dominant_frequency, stamp * 1e-9,
+            )
+        )  # fmt: skip
+        if self._fox:
+            topic = spectrum_topic(msg.source, msg.header.frame_id, msg.axis, msg.band)
+            if self._fox.wants(topic):
                 self._fox.log(topic, _spectrum_json(msg, freqs, amp), stamp, SPECTRUM_TYPE)
-
-        return on_spectrum
 
     def _on_detection(self, msg: Detection) -> None:
         f = FindingUpdate(
@@ -374,6 +387,7 @@ def _spectrum_json(msg: Spectrum, freqs: Any, amp: Any) -> dict[str, Any]:
         'source': msg.source,
         'channel': int(msg.channel),
         'axis': msg.axis,
+        'band': msg.band,
         'window_length': msg.window_length,
         'frequency_resolution': msg.frequency_resolution,
         'speed': msg.speed,

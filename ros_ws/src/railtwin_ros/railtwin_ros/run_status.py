@@ -1,6 +1,7 @@
 """``run_status``: one status line per second of a running twin session, and a final summary.
 
-Watches ``/measured/odom``, the low-band spectrum topics of one channel (measured and twin) and
+Watches ``/measured/odom``, the low-band spectra of one channel on ``/analysis/spectrum``
+(measured and twin) and
 ``/analysis/detections``, and prints, once per wall second, the speed, the dominant frequency of
 the watched channel in the measurement and in the twin, and the active findings. On shutdown it
 prints the findings that were active at the end as one JSON line (``{"findings": [...]}``).
@@ -15,8 +16,7 @@ from typing import Any
 
 from nav_msgs.msg import Odometry
 from railtwin.analysis.config import LOW_BAND
-from railtwin.layout import load_layout
-from railtwin.topics import DETECTION_TOPIC, SOURCES, spectrum_topic
+from railtwin.topics import DETECTION_TOPIC, SPECTRUM_TOPIC
 from railtwin.units import mps_to_kmh
 from railtwin_msgs.msg import Detection, Spectrum
 from rclpy.clock import Clock
@@ -65,10 +65,7 @@ class RunStatus(Node):
         self._dominant: dict[str, float] = {}
         self._active: dict[tuple[str, str, str], Detection] = {}
         self.create_subscription(Odometry, p['odom_topic'], self._on_odom, 10)
-        ch = load_layout().channel(self._channel)
-        for source in SOURCES:
-            topic = spectrum_topic(source, ch.location, ch.axis, LOW_BAND.name)
-            self.create_subscription(Spectrum, topic, self._on_spectrum, 10)
+        self.create_subscription(Spectrum, SPECTRUM_TOPIC, self._on_spectrum, 100)
         self.create_subscription(Detection, DETECTION_TOPIC, self._on_detection, LATCHED_QOS)
         self.create_timer(float(p['period']), self._print, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
@@ -77,7 +74,8 @@ class RunStatus(Node):
         self._stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
     def _on_spectrum(self, msg: Spectrum) -> None:
-        self._dominant[msg.source] = msg.dominant_frequency
+        if msg.channel == self._channel and msg.band == LOW_BAND.name:
+            self._dominant[msg.source] = msg.dominant_frequency
 
     def _on_detection(self, msg: Detection) -> None:
         key = (msg.source, msg.kind_name, msg.label)
