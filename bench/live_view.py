@@ -18,16 +18,19 @@ wall time after a warm-up:
 
 Baseline in the same run: the same trial without live_view (``cpu_share.analysis_node`` alone).
 
-``split_spectra``: what analysis_node's per-channel spectrum topics cost it, at ``SPLIT_RATE``
-with both sources configured (102 split topics advertised; the replay feeds the measured ones,
-51 of them published) and a subscriber here on ``/analysis/spectrum`` in every case: ``off``
-(the default), ``on, none subscribed`` and ``on, all subscribed`` (best effort, as a viewer
-would; the case the split was first built for, every topic read). The figure is
+``split_spectra``: what analysis_node's per-channel spectrum topics cost it, at each of
+``SPLIT_RATES`` with both sources configured (102 split topics advertised; the replay feeds the
+measured ones, 51 of them published) and a subscriber here on ``/analysis/spectrum`` in every
+case: ``off`` (the default), ``on, none subscribed`` and ``on, all subscribed`` (best effort, as
+a viewer would; the case the split was first built for, every topic read). The figure is
 ``cpu_s_per_data_s``: analysis_node's user+system CPU seconds (``/proc`` through psutil) per
-second of record the replay's clock advanced in the window; the cases are interleaved
-``SPLIT_REPEATS`` times so that a change of the machine's load hits each alike, and
-``spectra_per_data_s`` counts what reached the aggregated subscriber (a node falling behind
-publishes fewer).
+second of record the replay's clock advanced in the window. It is the node's demand only while
+the node keeps up, so each trial also gives ``analysis_lag_record_s`` (the replay's clock minus
+the newest spectrum received here, median and 95th percentile: a node that keeps up trails by
+its window's update and poll, a starved one by more and more) and ``spectra_completeness``
+(spectra received here over the 87 a record second of the measured stream yields: a lower value
+is a node or this subscriber falling behind). The cases are interleaved ``SPLIT_REPEATS`` times
+so that a change of the machine's load hits each alike.
 Each trial leases its own ROS domain. Not a test: a loaded machine gives worse figures, and the
 nodes inherit the niceness of ``make bench`` (recorded in the document: at nice 19 on a loaded
 machine they get a small share of a core, and drop blocks of the best-effort viewer streams).
@@ -61,8 +64,9 @@ WINDOW_S = 20.0
 TRACE_HZ = 50.0
 #: A lag below minus this (record s) is a replay loop, not a lag.
 MAX_LAG_S = 60.0
-#: Replay rate of the split_spectra comparison (the soak's rate) and its interleaved repeats.
-SPLIT_RATE = 10.0
+#: Replay rates of the split_spectra comparison (one the niced node keeps up with on a loaded
+#: machine, and the soak's) and its interleaved repeats.
+SPLIT_RATES = (2.0, 10.0)
 SPLIT_REPEATS = 2
 SPLIT_CASES = ('off', 'on, none subscribed', 'on, all subscribed')
 
@@ -109,6 +113,7 @@ class _Clock:
         self.record_s = 0.0
         self.traces = 0
         self.spectra = 0
+        self.newest_spectrum_s = float('nan')
         self._qos = qos_profile_sensor_data
         self.node.create_subscription(Clock, '/clock', self._on_clock, 10)
         self.node.create_subscription(
@@ -125,8 +130,12 @@ class _Clock:
         """Count the spectra of the aggregated topic; read the others best effort, as a viewer."""
         from railtwin_msgs.msg import Spectrum  # noqa: PLC0415
 
-        def count(_m: Any) -> None:
+        def count(m: Any) -> None:
             self.spectra += 1
+            stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+            newest = self.newest_spectrum_s
+            if not stamp <= newest or stamp < newest - MAX_LAG_S:  # NaN at first; a loop's restart
+                self.newest_spectrum_s = stamp
 
         def drop(_m: Any) -> None:
             pass
@@ -280,19 +289,26 @@ def _split_topics() -> list[str]:
     ]
 
 
-def _split_trial(case: str) -> dict[str, Any]:
-    """analysis_node alone at ``SPLIT_RATE`` with the split off or on, CPU per record second."""
+def _spectra_per_record_s() -> float:
+    """Spectra the measured stream yields per record second: each channel a band covers, at its rate."""
+    layout = load_layout()
+    bands = (LOW_BAND, HIGH_BAND)
+    return sum(1.0 / b.update_s for b in bands for ch in layout.channels if b.covers(ch.location))
+
+
+def _split_trial(case: str, rate: float) -> dict[str, Any]:
+    """analysis_node alone at ``rate`` with the split off or on: CPU per record second, lag."""
     split = case != 'off'
+    lags: list[float] = []
     with leased_domain() as domain:
         env = ros_env(domain)
         quiet = {'stdout': subprocess.DEVNULL, 'stderr': subprocess.DEVNULL}
         clock = _Clock(domain)
-        clock.subscribe_spectra(
-            [SPECTRUM_TOPIC, *(_split_topics() if case.endswith('all subscribed') else [])]
-        )
+        read_all = case.endswith('all subscribed')
+        clock.subscribe_spectra([SPECTRUM_TOPIC, *(_split_topics() if read_all else [])])
         params = {'use_sim_time': True, 'sources': list(SOURCES), 'split_spectra': split}
         analysis = start(NodeSpec('railtwin_analysis', 'analysis_node', params=params), env, **quiet)
-        replay = {'bag': str(BAG), 'rate': SPLIT_RATE, 'loop': True, 'delay': 1.0,
+        replay = {'bag': str(BAG), 'rate': rate, 'loop': True, 'delay': 1.0,
                   'wait_for_subscribers': [f'{odom_topic("measured")}:1']}  # fmt: skip
         player = start(NodeSpec('railtwin_ros', 'replay', params=replay), env, **quiet)
         try:
@@ -302,36 +318,49 @@ def _split_trial(case: str) -> dict[str, Any]:
                 clock.spin(0.2)
             clock.spin(WARM_S)
             c0, r0, n0, w0 = sum(proc.cpu_times()[:2]), clock.record_s, clock.spectra, time.monotonic()
-            clock.spin(WINDOW_S)
+            while time.monotonic() < w0 + WINDOW_S:
+                clock.spin(0.25)
+                lag = clock.now_s - clock.newest_spectrum_s
+                if -MAX_LAG_S < lag < MAX_LAG_S:  # NaN before the first spectrum; a loop
+                    lags.append(lag)
             c1, r1, n1, w1 = sum(proc.cpu_times()[:2]), clock.record_s, clock.spectra, time.monotonic()
         finally:
             clock.close()
             stop(player)
             stop(analysis)
     record = r1 - r0
+    expected = record * _spectra_per_record_s()
     return {
         'split_spectra': case,
+        'rate': rate,
         'window_wall_s': round(w1 - w0, 2),
         'record_s': round(record, 2),
         'cpu_s_per_data_s': round((c1 - c0) / record, 4) if record > 0 else None,
-        'spectra_per_data_s': round((n1 - n0) / record, 1) if record > 0 else None,
+        'cpu_share': round((c1 - c0) / (w1 - w0), 3),
+        'analysis_lag_record_s': _quantiles(lags, 2),
+        'spectra_completeness': round((n1 - n0) / expected, 3) if expected > 0 else None,
     }
 
 
 def _split_comparison() -> dict[str, Any]:
-    trials = [_split_trial(case) for _ in range(SPLIT_REPEATS) for case in SPLIT_CASES]
+    trials = [
+        _split_trial(case, rate) for rate in SPLIT_RATES for _ in range(SPLIT_REPEATS) for case in SPLIT_CASES
+    ]
     summary: dict[str, Any] = {}
-    for case in SPLIT_CASES:
-        mine = [t for t in trials if t['split_spectra'] == case]
-        cpu = [t['cpu_s_per_data_s'] for t in mine if t['cpu_s_per_data_s'] is not None]
-        rate = [t['spectra_per_data_s'] for t in mine if t['spectra_per_data_s'] is not None]
-        summary[case] = {
-            'cpu_s_per_data_s_mean': round(statistics.fmean(cpu), 4) if cpu else None,
-            'spectra_per_data_s_mean': round(statistics.fmean(rate), 1) if rate else None,
-        }
+    for rate in SPLIT_RATES:
+        for case in SPLIT_CASES:
+            mine = [t for t in trials if t['split_spectra'] == case and t['rate'] == rate]
+            cpu = [t['cpu_s_per_data_s'] for t in mine if t['cpu_s_per_data_s'] is not None]
+            done = [t['spectra_completeness'] for t in mine if t['spectra_completeness'] is not None]
+            summary[f'{rate:g}x, {case}'] = {
+                'cpu_s_per_data_s_mean': round(statistics.fmean(cpu), 4) if cpu else None,
+                'spectra_completeness_mean': round(statistics.fmean(done), 3) if done else None,
+                'analysis_lag_record_s_median': [t['analysis_lag_record_s']['median'] for t in mine],
+            }
     return {
-        'what': f'analysis_node alone, sources measured and sim (only measured fed: 51 of 102 split topics '
-        f'published), replay at {SPLIT_RATE:g}x, a subscriber on /analysis/spectrum in every case',
+        'what': 'analysis_node alone, sources measured and sim (only measured fed: 51 of 102 split topics '
+        f'published), replay at {", ".join(f"{r:g}x" for r in SPLIT_RATES)}, a subscriber on '
+        '/analysis/spectrum in every case',
         'baseline': 'split_spectra off (the default), same run, interleaved',
         'summary': summary,
         'trials': trials,
