@@ -11,7 +11,10 @@ wall time after a warm-up:
   percentile. It includes the analysis poll (0.25 s of wall time) and the band's 1 s update, and
   this process's own delay in reading ``/clock``;
 - ``page_tick_ms``: the page's own update in a headless Chromium (fetch of the snapshot and the
-  redraw of every plot, ``performance.now()`` around it), median and 95th percentile;
+  redraw of every plot, ``performance.now()`` around it), median and 95th percentile, and
+  ``page_fetch_ms`` its fetch and JSON parse alone (the node's HTTP answer: live_view's Python
+  shares its interpreter with the ROS callbacks); the page polls every 500 ms and skips a poll
+  while a draw is still running;
 - ``cpu_share``: live_view's and analysis_node's CPU over the window, as a share of one core;
 - ``trace_completeness``: ``/view/measured/floor/mid/trace`` messages received here over what
   50 Hz of the record in that window holds (a viewer's QoS drops blocks under load: gaps).
@@ -27,9 +30,10 @@ a viewer would; the case the split was first built for, every topic read). The f
 second of record the replay's clock advanced in the window. It is the node's demand only while
 the node keeps up, so each trial also gives ``analysis_lag_record_s`` (the replay's clock minus
 the newest spectrum received here, median and 95th percentile: a node that keeps up trails by
-its window's update and poll, a starved one by more and more) and ``spectra_completeness``
-(spectra received here over the 87 a record second of the measured stream yields: a lower value
-is a node or this subscriber falling behind). The cases are interleaved ``SPLIT_REPEATS`` times
+its window's update and poll, a starved one by more and more) and ``spectra_per_data_s``
+(received here: the node publishes only the newest window of a location and band per poll, and
+a starved subscriber here loses some of a reliable burst of keep-last writers, so it is a
+floor of what was published). The cases are interleaved ``SPLIT_REPEATS`` times
 so that a change of the machine's load hits each alike.
 Each trial leases its own ROS domain. Not a test: a loaded machine gives worse figures, and the
 nodes inherit the niceness of ``make bench`` (recorded in the document: at nice 19 on a loaded
@@ -199,6 +203,7 @@ def _trial(rate: float, *, live: bool) -> dict[str, Any]:
     http_port = _free_port()
     lags: list[float] = []
     ticks: list[float] = []
+    fetches: list[float] = []
     with leased_domain() as domain:
         procs = _nodes(ros_env(domain), rate, http_port, live=live)
         clock = _Clock(domain)
@@ -217,7 +222,8 @@ def _trial(rate: float, *, live: bool) -> dict[str, Any]:
                         if (lag := _lag(http_port, clock.now_s)) is not None:
                             lags.append(lag)
                         if (tick := page.tick_ms()) is not None:
-                            ticks.append(tick)
+                            ticks.append(tick[0])
+                            fetches.append(tick[1])
             finally:
                 c1, w1, n1 = _cpu(watched), time.monotonic(), clock.traces
                 if page is not None:
@@ -236,6 +242,7 @@ def _trial(rate: float, *, live: bool) -> dict[str, Any]:
         out['page_lag_record_s'] = _quantiles(lags)
         out['page_lag_wall_s'] = _quantiles([v / rate for v in lags])
         out['page_tick_ms'] = _quantiles(ticks, 1)
+        out['page_fetch_ms'] = _quantiles(fetches, 1)
         out['trace_completeness'] = round((n1 - n0) / (TRACE_HZ * rate * wall), 3)
     return out
 
@@ -263,13 +270,16 @@ class _Browser:
         self._page.goto(url, timeout=120_000)
         self._last: str | None = None
 
-    def tick_ms(self) -> float | None:
-        """The page's last update time (ms), when it changed since the last call."""
-        value = self._page.evaluate('document.body.dataset.tickMs || null')
+    def tick_ms(self) -> tuple[float, float] | None:
+        """The page's last update and its fetch alone (ms), when they changed since the last call."""
+        value = self._page.evaluate(
+            "(d => d.tickMs ? d.tickMs + ' ' + d.fetchMs : null)(document.body.dataset)"
+        )
         if value is None or value == self._last:
             return None
         self._last = value
-        return float(value)
+        tick, fetch = value.split()
+        return float(tick), float(fetch)
 
     def close(self) -> None:
         self._ctx.close()
@@ -287,13 +297,6 @@ def _split_topics() -> list[str]:
         for ch in layout.channels
         if band.covers(ch.location)
     ]
-
-
-def _spectra_per_record_s() -> float:
-    """Spectra the measured stream yields per record second: each channel a band covers, at its rate."""
-    layout = load_layout()
-    bands = (LOW_BAND, HIGH_BAND)
-    return sum(1.0 / b.update_s for b in bands for ch in layout.channels if b.covers(ch.location))
 
 
 def _split_trial(case: str, rate: float) -> dict[str, Any]:
@@ -329,7 +332,6 @@ def _split_trial(case: str, rate: float) -> dict[str, Any]:
             stop(player)
             stop(analysis)
     record = r1 - r0
-    expected = record * _spectra_per_record_s()
     return {
         'split_spectra': case,
         'rate': rate,
@@ -338,7 +340,7 @@ def _split_trial(case: str, rate: float) -> dict[str, Any]:
         'cpu_s_per_data_s': round((c1 - c0) / record, 4) if record > 0 else None,
         'cpu_share': round((c1 - c0) / (w1 - w0), 3),
         'analysis_lag_record_s': _quantiles(lags, 2),
-        'spectra_completeness': round((n1 - n0) / expected, 3) if expected > 0 else None,
+        'spectra_per_data_s': round((n1 - n0) / record, 1) if record > 0 else None,
     }
 
 
@@ -351,10 +353,10 @@ def _split_comparison() -> dict[str, Any]:
         for case in SPLIT_CASES:
             mine = [t for t in trials if t['split_spectra'] == case and t['rate'] == rate]
             cpu = [t['cpu_s_per_data_s'] for t in mine if t['cpu_s_per_data_s'] is not None]
-            done = [t['spectra_completeness'] for t in mine if t['spectra_completeness'] is not None]
+            done = [t['spectra_per_data_s'] for t in mine if t['spectra_per_data_s'] is not None]
             summary[f'{rate:g}x, {case}'] = {
                 'cpu_s_per_data_s_mean': round(statistics.fmean(cpu), 4) if cpu else None,
-                'spectra_completeness_mean': round(statistics.fmean(done), 3) if done else None,
+                'spectra_per_data_s_mean': round(statistics.fmean(done), 1) if done else None,
                 'analysis_lag_record_s_median': [t['analysis_lag_record_s']['median'] for t in mine],
             }
     return {
