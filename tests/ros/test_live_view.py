@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 import websockets
 from geometry_msgs.msg import Vector3Stamped
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 from railtwin.topics import SPECTRUM_TOPIC, odom_topic, trace_topic
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -33,6 +34,15 @@ from tests.ros.conftest import spin_until, start_replay
 
 #: Generous bounds that only catch hangs (the machine may be loaded).
 TIMEOUT_S = 150.0
+#: What the page shows once everything is drawn, each as a JavaScript condition.
+DRAWN = {
+    'the speed': "document.getElementById('speed-measured').textContent !== '--'",
+    'three spectrum plots': "document.querySelectorAll('.spectrum .main-svg').length >= 3",
+    'a finding': "document.querySelectorAll('#findings .finding').length >= 1",
+    'the spectrogram': "document.querySelector('#gram-measured .main-svg') !== null",
+    'the waveform': "document.querySelector('#trace .main-svg') !== null",
+    'the speed-frequency map': "document.querySelector('#map-measured .main-svg') !== null",
+}
 
 
 def _free_port() -> int:
@@ -108,16 +118,14 @@ def test_live_page_and_foxglove_during_a_replay(ros: RosRun, client: Node) -> No
     with browser_page() as (page, errors):
         page.goto(url, timeout=TIMEOUT_S * 1000)
         # The findings as shown when everything is drawn (they clear as the run moves on).
-        shown = page.wait_for_function(
-            "document.getElementById('speed-measured').textContent !== '--'"
-            " && document.querySelectorAll('.spectrum .main-svg').length >= 3"
-            " && document.querySelectorAll('#findings .finding').length >= 1"
-            " && document.querySelector('#gram-measured .main-svg') !== null"
-            " && document.querySelector('#trace .main-svg') !== null"
-            " && document.querySelector('#map-measured .main-svg') !== null"
-            " && document.getElementById('findings').innerText",
-            timeout=TIMEOUT_S * 1000,
-        ).json_value()
+        drawn = ' && '.join(f'({js})' for js in DRAWN.values())
+        try:  # the findings' text read in the same evaluation (reading it later races the detector)
+            shown = page.wait_for_function(
+                f"{drawn} && document.getElementById('findings').innerText", timeout=TIMEOUT_S * 1000
+            ).json_value()
+        except PlaywrightTimeout:
+            missing = [name for name, js in DRAWN.items() if not page.evaluate(js)]
+            pytest.fail(f'the page did not show: {", ".join(missing)} (status: {page.inner_text("#status")})')
         # The spectrogram scrolls in record time: its columns are increasing window end times.
         times = page.eval_on_selector('#gram-measured', 'd => d.data[0].x')
         assert len(times) >= 2
