@@ -49,9 +49,13 @@ from railtwin_ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, STREAM_QOS, stream_qo
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 from std_msgs.msg import String
 
 from railtwin_analysis.convert import detection_msg, row_msg, spectrum_msg
+
+#: Odometry messages taken at most before one block (bounded work per callback; 20 s at 50 Hz).
+MAX_ODOM_CATCH_UP = 1000
 
 
 def _band_specs(band: BandConfig) -> tuple[ParamSpec, ...]:
@@ -186,11 +190,14 @@ class AnalysisNode(Node):
         self._analyzer = Analyzer(config, layout, modes=modes, rolling_radius=radius, track_spacings=spacings)
         self._full = bool(p['full_spectra'])
         qos = stream_qos(p['qos'])
+        self._odom_subs: list[tuple[Subscription, Callable[[Odometry], None]]] = []
         for source in sources:
             for loc in layout.locations:
                 topic = accel_topic(source, loc)
                 self.create_subscription(AccelBlockMsg, topic, self._on_block(source, topic), qos)
-            self.create_subscription(Odometry, odom_topic(source), self._on_odom(source), qos)
+            on_odom = self._on_odom(source)
+            odom_sub = self.create_subscription(Odometry, odom_topic(source), on_odom, qos)
+            self._odom_subs.append((odom_sub, on_odom))
         self._spectrum_pub = self.create_publisher(Spectrum, SPECTRUM_TOPIC, 50)
         # Opt-in: 102 more writers (both sources) cost discovery and, published, serialisation
         # per message; a topic nobody subscribes to is advertised (viewers list it) but skipped.
@@ -234,8 +241,25 @@ class AnalysisNode(Node):
         # Only modes the twin's excitation drives and its sensors see (input/output matrices).
         return attributable_modes(eff), rolling_radius(eff), eff.track_spacings()
 
+    def _catch_up_odometry(self) -> None:
+        """Take the odometry the middleware already holds, before a block is analysed.
+
+        The executor takes one message per subscription and turn. When the node is behind (a
+        loaded machine, a fast replay), 50 Hz odometry then trails the 10 Hz blocks of nine
+        locations further at every turn, and windows were analysed with the speed of their
+        beginning or none: wrong wavelengths, lost findings.
+        """
+        for sub, on_odom in self._odom_subs:
+            for _ in range(MAX_ODOM_CATCH_UP):
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+                if got is None:
+                    break
+                on_odom(got[0])
+
     def _on_block(self, source: str, topic: str) -> Callable[[AccelBlockMsg], None]:
         def callback(msg: AccelBlockMsg) -> None:
+            self._catch_up_odometry()
             try:
                 block = block_from_msg(msg, topic=topic)
                 self._analyzer.feed_block(source, block)
