@@ -43,6 +43,7 @@ from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_msgs.msg import Comparison, Detection, Spectrum
 from railtwin_ros.convert import block_from_msg, odom_from_msg, time_msg
 from railtwin_ros.diagnostics import Status, to_array
+from railtwin_ros.draining import subscribe_draining
 from railtwin_ros.lifecycle import run_node
 from railtwin_ros.params import ParamSpec, declare
 from railtwin_ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, STREAM_QOS, stream_qos
@@ -194,9 +195,9 @@ class AnalysisNode(Node):
         for source in sources:
             for loc in layout.locations:
                 topic = accel_topic(source, loc)
-                self.create_subscription(AccelBlockMsg, topic, self._on_block(source, topic), qos)
+                subscribe_draining(self, AccelBlockMsg, topic, self._on_block(source, topic), qos)
             on_odom = self._on_odom(source)
-            odom_sub = self.create_subscription(Odometry, odom_topic(source), on_odom, qos)
+            odom_sub = subscribe_draining(self, Odometry, odom_topic(source), on_odom, qos)
             self._odom_subs.append((odom_sub, on_odom))
         self._spectrum_pub = self.create_publisher(Spectrum, SPECTRUM_TOPIC, 50)
         # Opt-in: 102 more writers (both sources) cost discovery and, published, serialisation
@@ -244,10 +245,11 @@ class AnalysisNode(Node):
     def _catch_up_odometry(self) -> None:
         """Take the odometry the middleware already holds, before a block is analysed.
 
-        The executor takes one message per subscription and turn. When the node is behind (a
-        loaded machine, a fast replay), 50 Hz odometry then trails the 10 Hz blocks of nine
-        locations further at every turn, and windows were analysed with the speed of their
-        beginning or none: wrong wavelengths, lost findings.
+        Each topic takes its own queue in its callback (``subscribe_draining``), but the topics
+        take turns: when the node is behind (a loaded machine, a fast replay), a location's
+        queued blocks are analysed before the odometry's turn, so a window could get the speed of
+        its beginning or none (wrong wavelengths, lost findings). Taking the odometry first
+        makes each window's speed as complete as what has arrived.
         """
         for sub, on_odom in self._odom_subs:
             for _ in range(MAX_ODOM_CATCH_UP):
