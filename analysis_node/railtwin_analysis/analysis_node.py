@@ -2,8 +2,11 @@
 
 Subscribes to the ``/measured/...`` and ``/sim/...`` block topics of the layout (either or
 both) and their odometry, feeds them to the core :class:`railtwin.analysis.engine.Analyzer`,
-and publishes what it returns: ``/analysis/spectrum`` (decimated for viewers unless
-``full_spectra``), ``/analysis/detections`` (latched: late joiners see the active findings),
+and publishes what it returns: the spectra on ``/analysis/spectrum`` (every source, channel and
+band; decimated for viewers unless ``full_spectra``) and, with ``split_spectra``, also one topic
+per channel and band (``/analysis/<source>/<location>/<axis>/<band>/spectrum``, advertised at
+start for every channel a band covers, published only while someone subscribes to it),
+``/analysis/detections`` (latched: late joiners see the active findings),
 ``/analysis/comparison``, and ``/diagnostics`` with one status per sensor location and per
 detector (OK/WARN/ERROR/STALE; STALE when a stream stops) plus the ranked root cause.
 
@@ -34,6 +37,7 @@ from railtwin.topics import (
     SPECTRUM_TOPIC,
     accel_topic,
     odom_topic,
+    spectrum_topic,
 )
 from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_msgs.msg import Comparison, Detection, Spectrum
@@ -46,9 +50,13 @@ from railtwin_ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, STREAM_QOS, stream_qo
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 from std_msgs.msg import String
 
 from railtwin_analysis.convert import detection_msg, row_msg, spectrum_msg
+
+#: Odometry messages taken at most before one block (bounded work per callback; 20 s at 50 Hz).
+MAX_ODOM_CATCH_UP = 1000
 
 
 def _band_specs(band: BandConfig) -> tuple[ParamSpec, ...]:
@@ -116,6 +124,15 @@ SPECS = (
         'full_spectra', default=False, description='publish every spectral line, not the decimated view'
     ),
     ParamSpec(
+        'split_spectra',
+        default=False,
+        description='also publish each channel and band on its own topic '
+        '(/analysis/<source>/<location>/<axis>/<band>/spectrum, while subscribed), for viewers '
+        'that plot a topic without a filter; off: /analysis/spectrum only (the split costs '
+        'CPU per advertised topic, see the README)',
+        read_only=True,
+    ),
+    ParamSpec(
         'stale_timeout',
         1.5,
         'a stream silent this long is STALE (s of the node clock)',
@@ -174,12 +191,30 @@ class AnalysisNode(Node):
         self._analyzer = Analyzer(config, layout, modes=modes, rolling_radius=radius, track_spacings=spacings)
         self._full = bool(p['full_spectra'])
         qos = stream_qos(p['qos'])
+        self._odom_subs: list[tuple[Subscription, Callable[[Odometry], None]]] = []
         for source in sources:
             for loc in layout.locations:
                 topic = accel_topic(source, loc)
                 subscribe_draining(self, AccelBlockMsg, topic, self._on_block(source, topic), qos)
-            subscribe_draining(self, Odometry, odom_topic(source), self._on_odom(source), qos)
+            on_odom = self._on_odom(source)
+            odom_sub = subscribe_draining(self, Odometry, odom_topic(source), on_odom, qos)
+            self._odom_subs.append((odom_sub, on_odom))
         self._spectrum_pub = self.create_publisher(Spectrum, SPECTRUM_TOPIC, 50)
+        # Opt-in: 102 more writers (both sources) cost discovery and, published, serialisation
+        # per message; a topic nobody subscribes to is advertised (viewers list it) but skipped.
+        self._split_pubs = (
+            {
+                (source, band.name, ch.number): self.create_publisher(
+                    Spectrum, spectrum_topic(source, ch.location, ch.axis, band.name), 10
+                )
+                for source in sources
+                for band in bands
+                for ch in layout.channels
+                if band.covers(ch.location)
+            }
+            if p['split_spectra']
+            else {}
+        )
         self._detection_pub = self.create_publisher(Detection, DETECTION_TOPIC, LATCHED_QOS)
         self._comparison_pub = self.create_publisher(Comparison, COMPARISON_TOPIC, LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
@@ -207,8 +242,26 @@ class AnalysisNode(Node):
         # Only modes the twin's excitation drives and its sensors see (input/output matrices).
         return attributable_modes(eff), rolling_radius(eff), eff.track_spacings()
 
+    def _catch_up_odometry(self) -> None:
+        """Take the odometry the middleware already holds, before a block is analysed.
+
+        Each topic takes its own queue in its callback (``subscribe_draining``), but the topics
+        take turns: when the node is behind (a loaded machine, a fast replay), a location's
+        queued blocks are analysed before the odometry's turn, so a window could get the speed of
+        its beginning or none (wrong wavelengths, lost findings). Taking the odometry first
+        makes each window's speed as complete as what has arrived.
+        """
+        for sub, on_odom in self._odom_subs:
+            for _ in range(MAX_ODOM_CATCH_UP):
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+                if got is None:
+                    break
+                on_odom(got[0])
+
     def _on_block(self, source: str, topic: str) -> Callable[[AccelBlockMsg], None]:
         def callback(msg: AccelBlockMsg) -> None:
+            self._catch_up_odometry()
             try:
                 block = block_from_msg(msg, topic=topic)
                 self._analyzer.feed_block(source, block)
@@ -248,7 +301,11 @@ class AnalysisNode(Node):
             self.get_logger().warning(note)
         self._notes_logged = len(self._analyzer.notes)
         for spectrum in out.spectra:
-            self._spectrum_pub.publish(spectrum_msg(spectrum))
+            msg = spectrum_msg(spectrum)
+            self._spectrum_pub.publish(msg)
+            split = self._split_pubs.get((spectrum.source, spectrum.band, spectrum.channel))
+            if split is not None and split.get_subscription_count() > 0:
+                split.publish(msg)
         for finding in out.findings:
             self._detection_pub.publish(detection_msg(finding))
             self.get_logger().info(f'{finding.source} {finding.state}: {finding.summary}')

@@ -27,7 +27,7 @@ def spectrum_msg(s: ChannelSpectrum) -> Spectrum:
     msg.header.frame_id = s.location
     msg.channel = int(s.channel)
     msg.decimated = bool(s.decimated)
-    _fill(msg, s, str, 'source', 'axis')
+    _fill(msg, s, str, 'source', 'axis', 'band')
     _fill(msg, s, _float32_array, 'frequencies', 'psd', 'amplitude')
     _fill(
         msg,

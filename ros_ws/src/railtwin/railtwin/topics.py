@@ -2,6 +2,10 @@
 
 Accelerometer blocks travel on ``/<source>/<location>/accel`` and vehicle odometry on
 ``/<source>/odom``, with ``source`` either ``measured`` (a recording) or ``sim`` (the twin).
+The spectra of the analysis travel together on ``/analysis/spectrum`` (every source, channel
+and band; each message names them), and, when analysis_node's ``split_spectra`` asks for it,
+also one channel and band per topic, ``/analysis/<source>/<location>/<axis>/<band>/spectrum``
+(e.g. ``/analysis/measured/floor/mid/z/low/spectrum``), so a viewer plots one without a filter.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ SPECTRUM_TYPE = 'railtwin_msgs/msg/Spectrum'
 DETECTION_TYPE = 'railtwin_msgs/msg/Detection'
 COMPARISON_TYPE = 'railtwin_msgs/msg/Comparison'
 
-#: Topics of the analysis outputs.
+#: Topics of the analysis outputs (the per-channel spectra: :func:`spectrum_topic`).
 SPECTRUM_TOPIC = '/analysis/spectrum'
 DETECTION_TOPIC = '/analysis/detections'
 COMPARISON_TOPIC = '/analysis/comparison'
@@ -59,3 +63,24 @@ def parse_accel_topic(topic: str) -> tuple[Source, str] | None:
     if len(parts) < 3 or parts[-1] != 'accel' or parts[0] not in SOURCES:  # noqa: PLR2004
         return None
     return parts[0], '/'.join(parts[1:-1])
+
+
+def spectrum_topic(source: str, location: str, axis: str, band: str) -> str:
+    """The spectrum topic of one channel in one band, e.g. ``/analysis/sim/floor/mid/z/low/spectrum``."""
+    return f'/analysis/{_check_source(source)}/{location}/{axis}/{band}/spectrum'
+
+
+#: The viewer topics of ``live_view``: images of the live maps (sensor_msgs/Image, rgb8).
+SPEED_MAP_TOPIC = '/view/speed_frequency_map'
+VECTOR3_STAMPED_TYPE = 'geometry_msgs/msg/Vector3Stamped'
+IMAGE_TYPE = 'sensor_msgs/msg/Image'
+
+
+def trace_topic(source: str, location: str) -> str:
+    """The decimated waveform of one location (Vector3Stamped), e.g. ``/view/measured/floor/mid/trace``."""
+    return f'/view/{_check_source(source)}/{location}/trace'
+
+
+def spectrogram_topic(source: str) -> str:
+    """The spectrogram image of a source's watched channel, e.g. ``/view/sim/spectrogram``."""
+    return f'/view/{_check_source(source)}/spectrogram'
