@@ -85,9 +85,16 @@ def test_a_stream_that_stops_turns_stale(ros: RosRun, client: Node) -> None:
     ros.start('railtwin_analysis', 'analysis_node', use_sim_time=True)
     sim = ros.start('railtwin_sim', 'sim_node', use_sim_time=True)
     start_replay(ros, rate=1.0, start_offset=40.0)
-    spin_until(client, lambda: levels.get(name) == levels.get(measured) == DiagnosticStatus.OK, 60.0)
+    # The test needs the twin's stamps too: under load its match with this client has come
+    # seconds after the analysis's (a client with no block yet failed the check below).
+    spin_until(
+        client,
+        lambda: levels.get(name) == levels.get(measured) == DiagnosticStatus.OK and last_block[0] > 0,
+        60.0,
+    )
     assert levels.get(name) == DiagnosticStatus.OK, levels
     assert levels.get(measured) == DiagnosticStatus.OK, levels
+    assert last_block[0] > 0, 'no twin block reached the test client'
     sim.send_signal(signal.SIGKILL)
     sim.wait(timeout=30)
     killed[0] = True  # blocks still in flight count: last_block is read at the end
