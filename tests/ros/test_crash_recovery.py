@@ -71,10 +71,10 @@ def test_a_bag_of_a_killed_recorder_is_recovered(ros: RosRun, tmp_path: Path) ->
 @pytest.mark.xfail(
     strict=False,
     reason=(
-        'known regression, issue 13: since the block streams are KEEP_ALL (7e0c54d), the first '
-        'spectrum after the restart ends 5.2-6.4 s of data after the new subscription where one '
-        'window, one update and one block allow 5.1 s (2 of 3 runs on an idle machine, '
-        '2026-12-15; 1 of 3 already at 86252a9, before the merges); not diagnosed'
+        'regression, issue 13: the first spectrum after the restart ends 5.2-6.4 s of data after '
+        'the new subscription where one window, one update and one block allow 5.1 s; it fails '
+        '1 of 3 runs at 86252a9 (KEEP_ALL streams, draining) and 2 of 3 at 3a441b2 on an idle '
+        'machine (2026-12-15) and passed on CI at 31943e3; not diagnosed'
     ),
 )
 def test_a_killed_analysis_node_started_again_resumes_within_one_window(ros: RosRun, client: Node) -> None:
