@@ -43,7 +43,7 @@ from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_msgs.msg import Comparison, Detection, Spectrum
 from railtwin_ros.convert import block_from_msg, odom_from_msg, time_msg
 from railtwin_ros.diagnostics import Status, to_array
-from railtwin_ros.draining import subscribe_draining
+from railtwin_ros.draining import subscribe_draining, take_queued
 from railtwin_ros.lifecycle import run_node
 from railtwin_ros.params import ParamSpec, declare
 from railtwin_ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, STREAM_QOS, stream_qos
@@ -252,12 +252,7 @@ class AnalysisNode(Node):
         makes each window's speed as complete as what has arrived.
         """
         for sub, on_odom in self._odom_subs:
-            for _ in range(MAX_ODOM_CATCH_UP):
-                with sub.handle:
-                    got = sub.handle.take_message(sub.msg_type, sub.raw)
-                if got is None:
-                    break
-                on_odom(got[0])
+            take_queued(sub, on_odom, most=MAX_ODOM_CATCH_UP)
 
     def _on_block(self, source: str, topic: str) -> Callable[[AccelBlockMsg], None]:
         def callback(msg: AccelBlockMsg) -> None:

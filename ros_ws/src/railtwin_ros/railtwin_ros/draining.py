@@ -11,6 +11,7 @@ turn, and saves a wait per message; the budget bounds how long other callbacks (
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from typing import Any
@@ -39,14 +40,30 @@ def subscribe_draining(  # create_subscription's own arguments
 
     def on_message(msg: Any) -> None:  # any message class
         callback(msg)
-        sub = holder[0]
-        deadline = time.perf_counter() + budget_s
-        while time.perf_counter() < deadline:
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, sub.raw)
-            if taken is None:
-                return
-            callback(taken[0])
+        take_queued(holder[0], callback, until=time.perf_counter() + budget_s)
 
     holder.append(node.create_subscription(msg_type, topic, on_message, qos, raw=raw))
     return holder[0]
+
+
+def take_queued(
+    sub: Subscription,
+    callback: Callable[[Any], None],
+    *,
+    until: float = math.inf,
+    most: int | None = None,
+) -> int:
+    """Pass the messages ``sub`` already holds to ``callback``; returns how many were taken.
+
+    Stops when none is left, after ``most`` messages, or once ``time.perf_counter()`` passes
+    ``until``, whichever comes first.
+    """
+    taken = 0
+    while (most is None or taken < most) and time.perf_counter() < until:
+        with sub.handle:
+            got = sub.handle.take_message(sub.msg_type, sub.raw)
+        if got is None:
+            break
+        callback(got[0])
+        taken += 1
+    return taken
