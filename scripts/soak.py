@@ -20,8 +20,10 @@ unless ``--keep-bag``.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -31,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import psutil
+from railtwin.bag import BagReader
 from railtwin.domains import lease_domain
 from railtwin.processes import NodeSpec, ros_env, start
 
@@ -90,6 +93,33 @@ def _stop(node: Node, timeout: float) -> int | None:
         os.killpg(node.proc.pid, signal.SIGKILL)
         node.proc.wait()
         return None
+
+
+#: The replay's log line at each return to the start of the bag, with its ROS log stamp (s).
+_LOOP = re.compile(r'\[INFO\] \[(\d+\.\d+)\] \[replay\]: loop (\d+):')
+
+
+def _replay_rate(text: str, rate: float) -> dict[str, object]:
+    """Loops of the replay and the rate they achieved against the one asked for.
+
+    The streams are reliable with back-pressure: a consumer that falls behind holds the replay,
+    so the achieved rate (bag span per wall second between the first and the last loop) is the
+    chain's rate, which can be lower than ``rate``.
+    """
+    stamps = [float(m.group(1)) for m in _LOOP.finditer(text)]
+    with BagReader(BAG) as bag:
+        span_s = (bag.end_ns - bag.start_ns) / 1e9
+    out: dict[str, object] = {'loops': len(stamps), 'bag_span_s': round(span_s, 2), 'asked_rate': rate}
+    if len(stamps) >= 2:  # noqa: PLR2004  # one interval at least
+        walls = [b - a for a, b in itertools.pairwise(stamps)]
+        out['loop_wall_s'] = {
+            'min': round(min(walls), 2),
+            'mean': round(sum(walls) / len(walls), 2),
+            'max': round(max(walls), 2),
+            'nominal': round(span_s / rate, 2),
+        }
+        out['achieved_rate'] = round(span_s * len(walls) / (stamps[-1] - stamps[0]), 2)
+    return out
 
 
 def _last_json(text: str) -> dict[str, object]:
@@ -196,6 +226,7 @@ def run(args: argparse.Namespace) -> int:  # noqa: C901, PLR0912, PLR0915  # one
         'load_average_at_end': os.getloadavg(),
         'cpu_count': os.cpu_count(),
         'nodes': figures,
+        'replay': _replay_rate(texts.get('replay', ''), args.rate),
         'exit_codes': codes,
         'recorder': {
             k: recorder.get(k) for k in ('messages', 'bytes', 'duration_s', 'lost_blocks', 'flushes')
