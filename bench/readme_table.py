@@ -106,7 +106,124 @@ def table(doc: dict[str, Any]) -> str:
             f'>= {cmd["target_x_realtime"]:g}x{met} | reference path (rosbags decoding, windows one at a time): '
             f'{ref["x_realtime_best"]:g}x in process, {same} |'
         )
+    rows += _straddle(doc.get('straddle', {})) + _nonlinear(doc.get('nonlinear', {}))
+    rows += _calibration(doc.get('calibration', {})) + _campaign(doc.get('campaign', {}))
+    rows += _live_view(doc.get('live_view', {})) + _import_formats(doc.get('import_formats', {}))
     return '\n'.join(rows)
+
+
+def _straddle(s: dict[str, Any]) -> list[str]:
+    if s.get('status') != 'ok':
+        return []
+    st, ivp, mem = s['streamed'], s['solve_ivp'], s['memory_peak']
+    peaks = ', '.join(f'{v:g} MiB at {k.split("_")[0]} s' for k, v in mem.items())
+    return [
+        (
+            f'| coupled straddle train (4 cars, spans in the state) at 43 km/h, 13 locations at 2 kHz | '
+            f'{st["realtime_factor_cpu"]:g}x real time (CPU), {st["realtime_factor_wall"]:g}x wall; memory peak {peaks} | '
+            f'>= {s["target_real_time_factor"]:g}x, memory flat | {ivp["solver"]} on the same equations: {ivp["speed_up"]:g}x '
+            f'slower, deviation {ivp["max_deviation_rel_peak"]:.1e} of the peak (span {ivp["simulated_s"]:g} s) |'
+        )
+    ]
+
+
+def _nonlinear(n: dict[str, Any]) -> list[str]:
+    if n.get('status') != 'ok':
+        return []
+    return [
+        (
+            f'| nonlinear engine: {n["case"]}, 2 kHz | {n["realtime_factor_cpu"]:g}x real time per CPU-second '
+            f'({n["realtime_factor_wall"]:g}x wall); memory peak {n["tracemalloc_peak_bytes_5s"] / 1e6:.2f} MB at 5 s, '
+            f'{n["tracemalloc_peak_bytes_20s"] / 1e6:.2f} MB at 20 s | {n["targets"]} | Radau (`solve_ivp`, rtol 1e-6, '
+            f'span {n["radau_simulated_s"]:g} s): {n["speedup_vs_radau"]:g}x slower, peak deviation '
+            f'{n["max_peak_deviation_rel"]:.1e} |'
+        )
+    ]
+
+
+def _calibration(c: dict[str, Any]) -> list[str]:
+    if c.get('status') != 'ok':
+        return []
+    whole, fit, res = c['stages']['calibrate (all stages)'], c['per_evaluation'], c['resonance_speed_kmh']
+    return [
+        (
+            f'| `railtwin calibrate` of the bundled SYNTHETIC reference run | {whole["cpu_s"]:g} CPU-s '
+            f'({whole["wall_s"]:g} s wall); resonance speed {res["before"]:g} -> {res["after"]:g} km/h against '
+            f'{res["measured"]:g} measured | < 30 CPU-s | the same fit in the time domain: '
+            f'{fit["speed_up"]:g}x slower per evaluation ({fit["time_domain_cpu_s"]:g} against '
+            f'{fit["frequency_domain_cpu_s"]:g} CPU-s) |'
+        )
+    ]
+
+
+def _campaign(c: dict[str, Any]) -> list[str]:
+    if c.get('status') != 'ok':
+        return []
+    one, two, base, eff = (
+        c['workers_1'],
+        c['workers_2'],
+        c['baseline_serial_in_process'],
+        c['scaling_efficiency'],
+    )
+    met = '' if eff['meets_target'] else ' (**not met**)'
+    return [
+        (
+            f'| campaign on dask ({c["inputs"]}) | 1 worker {one["runs_per_minute"]:g} runs/min, 2 workers '
+            f'{two["runs_per_minute"]:g} runs/min; scaling efficiency {eff["value"]:g} | >= {eff["target"]:g}{met} | '
+            f'serial in one process: {base["runs_per_minute"]:g} runs/min |'
+        )
+    ]
+
+
+def _live_view(v: dict[str, Any]) -> list[str]:
+    if v.get('status') != 'ok':
+        return []
+    parts = [
+        f'{t["rate"]:g}x: redraw {t["page_tick_ms"]["median"]} ms, `/state.json` {t["page_fetch_ms"]["median"]} ms, '
+        f'page behind the clock {t["page_lag_record_s"]["median"]} s of record, traces '
+        f'{100 * t["trace_completeness"]:.0f} % of 50 Hz'
+        for t in v['trials']
+    ]
+    base = v['baseline_trial']
+    rows = [
+        (
+            f'| live view (bundled run -> analysis_node -> live_view -> headless Chromium; medians) | {"; ".join(parts)} '
+            f'| redraw within the 500 ms poll | analysis_node alone at {base["rate"]:g}x: '
+            f'{base["cpu_share"].get("analysis_node", "n/a")} of a core |'
+        )
+    ]
+    split = v['split_spectra']['summary']
+    cells = [f'{k}: {s["cpu_s_per_data_s_mean"]} CPU-s per data-s' for k, s in split.items()]
+    rows.append(
+        f'| analysis_node with `split_spectra` (102 topics) | {"; ".join(cells)} | | the split off, interleaved |'
+    )
+    return rows
+
+
+def _import_formats(f: dict[str, Any]) -> list[str]:
+    if f.get('status') != 'ok':
+        return []
+    tp, mem = f['throughput'], f['peak_memory_20min']
+    speed = ', '.join(
+        f'{name} {fig["x_real_time"]:g}x ({fig["import_over_raw"]:g} of the raw read)'
+        for name, fig in tp.items()
+        if isinstance(fig, dict)
+    )
+    peaks = ', '.join(
+        f'{key}: import {fig["peak_rss_mb"]:g} MB, analyze {fig.get("analyze", {}).get("peak_rss_mb", "n/a")} MB'
+        for key, fig in mem.items()
+        if isinstance(fig, dict)
+    )
+    return [
+        (
+            f'| `railtwin import`, {tp["channels"]} channels at {tp["rate_hz"]:g} Hz, {tp["seconds"]:g} s per format | '
+            f"{speed} | | each format's library reading the file alone (the fraction above) |"
+        ),
+        (
+            f'| peak RSS of import and analyze, {mem["minutes"]:g}-minute recordings, {mem["channels"]} channels | {peaks} | '
+            'flat in the length (streamed) | |'
+        ),
+    ]
 
 
 def main() -> int:
