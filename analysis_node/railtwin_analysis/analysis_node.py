@@ -25,7 +25,7 @@ from nav_msgs.msg import Odometry
 from railtwin.analysis.config import HIGH_BAND, LOW_BAND, AnalysisConfig, BandConfig
 from railtwin.analysis.engine import AnalysisOutput, Analyzer
 from railtwin.calibration.online import OnlineCalibrator
-from railtwin.dynamics import Mode, attributable_modes, load_preset, rolling_radius
+from railtwin.dynamics import Mode, attributable_modes, axle_positions, load_preset, rolling_radius
 from railtwin.errors import RailtwinError
 from railtwin.layout import load_layout
 from railtwin.topics import (
@@ -171,7 +171,7 @@ class AnalysisNode(Node):
             msg = f'parameter sources: unknown source(s) {", ".join(bad)}'
             raise RailtwinError(msg)
         layout = load_layout()
-        modes, radius, spacings = self._twin_facts(p['preset'], [s for s in p['set'] if s])
+        modes, radius, spacings, axles = self._twin_facts(p['preset'], [s for s in p['set'] if s])
         bands = tuple(
             BandConfig(
                 b.name,
@@ -188,7 +188,9 @@ class AnalysisNode(Node):
             for b in (LOW_BAND, HIGH_BAND)
         )
         config = AnalysisConfig(bands=bands, window=p['window'], stale_timeout_s=p['stale_timeout'])
-        self._analyzer = Analyzer(config, layout, modes=modes, rolling_radius=radius, track_spacings=spacings)
+        self._analyzer = Analyzer(
+            config, layout, modes=modes, rolling_radius=radius, track_spacings=spacings, axle_positions=axles
+        )
         self._full = bool(p['full_spectra'])
         qos = stream_qos(p['qos'])
         self._odom_subs: list[tuple[Subscription, Callable[[Odometry], None]]] = []
@@ -229,18 +231,20 @@ class AnalysisNode(Node):
         self.create_timer(float(p['poll_period']), self._poll, clock=steady)
         self.get_logger().info(
             f'analysing {", ".join(sources)} ({len(layout.locations)} locations each); twin facts: '
-            f'{len(modes)} modes, rolling radius {radius if radius is not None else "unknown"}'
+            f'{len(modes)} modes, rolling radius {radius if radius is not None else "unknown"}, '
+            f'{len(axles)} axle-box places'
         )
 
     @staticmethod
     def _twin_facts(
         preset: str, overrides: list[str]
-    ) -> tuple[list[Mode], float | None, dict[str, float] | None]:
+    ) -> tuple[list[Mode], float | None, dict[str, float] | None, dict[str, float]]:
         if not preset:
-            return [], None, None
+            return [], None, None, {}
         eff = load_preset(preset, overrides)
-        # Only modes the twin's excitation drives and its sensors see (input/output matrices).
-        return attributable_modes(eff), rolling_radius(eff), eff.track_spacings()
+        # Only modes the twin's excitation drives and its sensors see (input/output matrices);
+        # the axle places tell a track feature from a wheel by the axle-box phases.
+        return attributable_modes(eff), rolling_radius(eff), eff.track_spacings(), axle_positions(eff)
 
     def _catch_up_odometry(self) -> None:
         """Take the odometry the middleware already holds, before a block is analysed.

@@ -58,6 +58,10 @@ class LineSpec:
         growth: The amplitude grows as (f / 1 Hz)^growth (2: the acceleration of a
             displacement excitation).
         axes: Axes carrying the line.
+        phases: Phase (rad) the line leads by at a location (0 where absent): a track
+            feature of wavelength lambda reaches a wheel at x_a (m, forward of the car centre)
+            with k x_a, k = 2 pi / lambda (``track_phases``); a wheel's eccentricity with a
+            phase of its own.
     """
 
     amplitude: float
@@ -69,6 +73,17 @@ class LineSpec:
     end_s: float = math.inf
     growth: float = 0.0
     axes: tuple[str, ...] = ('z',)
+    phases: dict[str, float] = field(default_factory=dict)
+
+
+#: Axle places of the suspended monorail (m, forward of the car centre): bogie distance 5.9 m,
+#: wheel base 1.5 m (seed 000 Table 2), the first bogie leading.
+AXLES_X = {'bogie1/axle1': 3.7, 'bogie1/axle2': 2.2, 'bogie2/axle1': -2.2, 'bogie2/axle2': -3.7}
+
+
+def track_phases(wavelength: float, positions: dict[str, float] = AXLES_X) -> dict[str, float]:
+    """The phase (rad) a track feature of ``wavelength`` (m) leads by at each axle."""
+    return {loc: 2 * math.pi * x / wavelength for loc, x in positions.items()}
 
 
 def ramp(v0_kmh: float, v1_kmh: float, duration_s: float) -> Callable[[np.ndarray], np.ndarray]:
@@ -122,9 +137,8 @@ def run(
                 gain = line.locations.get(loc, 0.0)
                 if gain == 0:
                     continue
-                samples += (
-                    gain * _line(line, t_all[sl], x_all[sl], v_all[sl])[:, None] * _axis_mask(axes, line.axes)
-                )
+                wave = _line(line, t_all[sl], x_all[sl], v_all[sl], line.phases.get(loc, 0.0))
+                samples += gain * wave[:, None] * _axis_mask(axes, line.axes)
             yield Event(
                 source,
                 AccelBlock.in_stream(T0, FS, first, loc, (chans, axes), samples=samples),
@@ -136,13 +150,13 @@ def _axis_mask(axes: tuple[str, ...], wanted: tuple[str, ...]) -> np.ndarray:
     return np.asarray([1.0 if a in wanted else 0.0 for a in axes])[None, :]
 
 
-def _line(line: LineSpec, t: np.ndarray, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+def _line(line: LineSpec, t: np.ndarray, x: np.ndarray, v: np.ndarray, lead: float = 0.0) -> np.ndarray:
     if line.wavelength is not None:
-        phase = 2 * math.pi * x / line.wavelength
+        phase = 2 * math.pi * x / line.wavelength + lead
         freq = v / line.wavelength
     else:
         assert line.frequency is not None
-        phase = 2 * math.pi * line.frequency * t
+        phase = 2 * math.pi * line.frequency * t + lead
         freq = np.full_like(t, line.frequency)
     amp = line.amplitude * freq**line.growth
     if line.resonance is not None:

@@ -7,6 +7,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import partial
 
+from railtwin.analysis.axlephase import AxlePhases
 from railtwin.analysis.candidates import WavelengthCandidate
 from railtwin.analysis.config import BandConfig, DetectorConfig
 from railtwin.analysis.detectors import Context, FixedBandDetector, ModeLike, Profiles, WavelengthDetector
@@ -76,12 +77,15 @@ class DetectorBank:
         band: BandConfig,
         store: EvidenceStore,
         now_ns: int,
+        *,
         profiles: Profiles | None = None,
+        phases: AxlePhases | None = None,
     ) -> list[Finding]:
         """Run the detectors on one store; the findings that changed.
 
         ``profiles`` gives the run-long amplitude along a speed line per location (for the
-        resonance detector); without it no resonance is looked for.
+        resonance detector); without it no resonance is looked for. ``phases`` are the pooled
+        axle-box phases of the source and band (wheel or track where the wavelength fits both).
         """
         state = self._state.setdefault(source, _SourceState())
         n = store.total_written
@@ -110,6 +114,7 @@ class DetectorBank:
             rolling_radius=self.rolling_radius,
             cfg=cfg,
             profiles=profiles,
+            phases=phases,
         )
         proposals: list[Candidate] = []
         for det in self.detectors.values():

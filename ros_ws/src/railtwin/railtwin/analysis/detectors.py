@@ -28,7 +28,8 @@ from typing import Protocol
 import numpy as np
 import numpy.typing as npt
 
-from railtwin.analysis.candidates import Match, WavelengthCandidate, match_line, plausible
+from railtwin.analysis.axlephase import AxlePhases, PhaseEvidence, weigh
+from railtwin.analysis.candidates import Match, WavelengthCandidate, match_line, plausible, total_sigma
 from railtwin.analysis.config import DetectorConfig
 from railtwin.analysis.findings import Candidate, Finding, FindingKind
 from railtwin.analysis.lines import Line, column, labels, shared_fraction
@@ -87,6 +88,7 @@ class Context:
         live_speed: Speed lines that are not by-products of other lines.
         live_fixed: Fixed lines that are not by-products of other lines.
         profiles: The run-long amplitude along a speed line per location, or None.
+        phases: The pooled axle-box phases of the source and band, or None.
     """
 
     source: str
@@ -102,6 +104,22 @@ class Context:
     live_speed: list[Line] = field(default_factory=list)
     live_fixed: list[Line] = field(default_factory=list)
     profiles: Profiles | None = None
+    phases: AxlePhases | None = None
+
+    def options(
+        self, line: Line, candidates: list[WavelengthCandidate], cfg: DetectorConfig
+    ) -> tuple[list[Match], PhaseEvidence | None]:
+        """The plausible candidates of a speed line, and the axle-box phase evidence used.
+
+        Where a wheel order and a track spacing both fit the wavelength, the axle-box phases
+        (``axlephase``) weigh the track candidates; otherwise the wavelength decides alone.
+        """
+        matches = match_line(line, candidates, cfg)
+        kinds = {m.candidate.kind for m in matches}
+        evidence = None
+        if self.phases is not None and 'periodic_track' in kinds and len(kinds) > 1:
+            evidence = self.phases.evidence(line.wavelength, total_sigma(line, cfg))
+        return plausible(weigh(matches, evidence), cfg), evidence
 
     @classmethod
     def build(
@@ -117,6 +135,7 @@ class Context:
         rolling_radius: float | None,
         cfg: DetectorConfig,
         profiles: Profiles | None = None,
+        phases: AxlePhases | None = None,
     ) -> Context:
         """A context with the line labels and the live lines worked out once."""
         n = records.shape[0]
@@ -132,6 +151,7 @@ class Context:
             speed_labels=labels(speed_lines, n),
             fixed_labels=labels(fixed_lines, n),
             profiles=profiles,
+            phases=phases,
         )
         ctx.live_speed.extend(_live_speed_lines(ctx, cfg))
         ctx.live_fixed.extend(_live_fixed_lines(ctx, cfg))
@@ -247,19 +267,26 @@ class WavelengthDetector:
             sup = support(line, ctx.min_windows, self.cfg, now_s)
             if sup <= 0 or line.windows < ctx.min_windows:
                 continue
-            options = plausible(match_line(line, self.candidates, self.cfg), self.cfg)
+            options, evidence = ctx.options(line, self.candidates, self.cfg)
             total = sum(m.probability for m in options)
             for m in options:
                 if m.candidate.kind not in self.kinds:
                     continue
-                cand = self._candidate(ctx, line, m, options, sup, m.probability / total)
+                cand = self._candidate(ctx, line, m, options, sup, m.probability / total, evidence)
                 key = f'{m.candidate.kind}:{m.candidate.label}'
                 if key not in out or out[key].support < cand.support:
                     out[key] = cand
         return list(out.values())
 
-    def _candidate(  # noqa: PLR0917  # private helper, all six are needed
-        self, ctx: Context, line: Line, m: Match, options: list[Match], sup: float, share: float
+    def _candidate(  # noqa: PLR0917  # private helper, all seven are needed
+        self,
+        ctx: Context,
+        line: Line,
+        m: Match,
+        options: list[Match],
+        sup: float,
+        share: float,
+        evidence: PhaseEvidence | None,
     ) -> Candidate:
         c = m.candidate
         rivals = [o for o in options if o.candidate != c]
@@ -269,6 +296,8 @@ class WavelengthDetector:
         verdict = (
             'undecided against ' + ', '.join(f'{o.candidate.kind} {o.candidate.label}' for o in rivals)
             if rivals
+            else 'the axle-box phases rule out the rest'
+            if evidence is not None
             else 'no other candidate fits'
         )
         what = {
@@ -282,6 +311,8 @@ class WavelengthDetector:
             f'{speeds}, {line.freq_min:.2f}-{line.freq_max:.2f} Hz at {_kmh(line.speed_min)}-'
             f'{_kmh(line.speed_max)} km/h on {len(line.channels)} channel(s); {verdict}'
         )
+        if evidence is not None:
+            summary += f'; {evidence.summary}'
         finding = Finding(
             kind=c.kind,
             state='active',

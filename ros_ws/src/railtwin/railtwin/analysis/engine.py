@@ -15,12 +15,13 @@ record ring (see ``bench/analysis.py`` for the measured cost).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 
+from railtwin.analysis.axlephase import AxlePhases
 from railtwin.analysis.candidates import wavelength_candidates
 from railtwin.analysis.compare import Comparison, ComparisonRow
 from railtwin.analysis.config import DEFAULT_TRACK_SPACINGS, AnalysisConfig, BandConfig, place_of
@@ -109,6 +110,9 @@ class Analyzer:
         modes: Natural modes of the twin (objects with frequency_hz, kind, label).
         rolling_radius: Rolling radius of the wheels (m); None disables the wheel detectors.
         track_spacings: Periodic track spacings (m) by name; None: the seed spacings.
+        axle_positions: Axle-box location -> longitudinal place of its axle (m, forward of the
+            car centre), for the axle-box phases that tell a track feature from a wheel
+            (``axlephase``); None or fewer than two: the wavelength decides alone.
     """
 
     def __init__(
@@ -119,6 +123,7 @@ class Analyzer:
         modes: Sequence[ModeLike] = (),
         rolling_radius: float | None = None,
         track_spacings: dict[str, float] | None = None,
+        axle_positions: Mapping[str, float] | None = None,
     ) -> None:
         self.config = config or AnalysisConfig()
         self.config.check(sample_rate=math.inf)
@@ -134,6 +139,9 @@ class Analyzer:
         self.modes = tuple(modes)
         self.rolling_radius = rolling_radius
         self.track_spacings = spacings
+        self.axle_positions = {
+            loc: float(x) for loc, x in (axle_positions or {}).items() if loc in self.layout.locations
+        }
         self._loc_index = {loc: i for i, loc in enumerate(self.layout.locations)}
         self._axle_channels = frozenset(
             ch.number for ch in self.layout.channels if ch.location.rsplit('/', 1)[-1].startswith('axle')
@@ -157,6 +165,11 @@ class Analyzer:
         }
         self._pending: dict[tuple[str, str, str], WindowResult] = {}
         self._views = RunViewStore(self.config)
+        self._phases: dict[tuple[str, str], AxlePhases] = {
+            (s, b.name): AxlePhases(self.axle_positions, b.update_s, b.segment_s)
+            for s in SOURCES
+            for b in self.config.bands
+        }
         self._queue: list[_Queued] = []
         self._queued_samples = 0
         self._latest_ns: dict[str, int] = {}
@@ -351,6 +364,7 @@ class Analyzer:
         steady = not res.speed.spread > self.config.detector.max_speed_spread  # NaN (no odometry) passes
         if source in self.config.detect_sources and steady:
             self._stores[(source, res.band.name)].add(self._records(res, location))
+            self._phases[(source, res.band.name)].add(location, res)
         self._views.add(source, location, res)
         self._comparison.add(source, location, res)
 
@@ -420,7 +434,14 @@ class Analyzer:
                 data_ns = self._latest_ns.get(source)
                 if data_ns is not None:
                     findings.extend(
-                        self.bank.evaluate(source, band, store, data_ns, self._profiles(source, band.name))
+                        self.bank.evaluate(
+                            source,
+                            band,
+                            store,
+                            data_ns,
+                            profiles=self._profiles(source, band.name),
+                            phases=self._phases[(source, band.name)],
+                        )
                     )
         comparison = self._comparison_rows(now, force=force_comparison)
         return AnalysisOutput(
@@ -477,6 +498,7 @@ class Analyzer:
         for key, store in self._stores.items():
             if key[0] == source:
                 store.clear()
+                self._phases[key].clear()
         self._views.drop_source(source)
         self._latest_ns.pop(source, None)
         self.bank.reset_source(source)

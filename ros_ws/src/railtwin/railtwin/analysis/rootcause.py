@@ -6,7 +6,10 @@ What separates the candidates, in order of weight:
    a fixed band does not (it is not a root-cause candidate here);
 2. whether lambda stays constant across speeds, and its value: the slope of f over v gives
    lambda with a standard error; compared with 2 pi r / n and with S / k (``candidates.py``);
-3. which channels carry it: reported (axle boxes, bogie, floor), but not used to decide,
+3. where a wheel order and a track spacing both fit the wavelength: the phases between the
+   axle boxes at the line (``axlephase``: a track feature reaches the axles with the wheelbase
+   and bogie-distance delays, a wheel's eccentricity has its own phase);
+4. which channels carry it: reported (axle boxes, bogie, floor), but not used to decide,
    because a wheel defect and a track feature both enter at the wheel-rail contact.
 
 When two candidates cannot be separated (the likelihood of the second is at least
@@ -19,7 +22,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from railtwin.analysis.candidates import WavelengthCandidate, match_line, plausible, total_sigma
+from railtwin.analysis.axlephase import PhaseEvidence
+from railtwin.analysis.candidates import WavelengthCandidate, total_sigma
 from railtwin.analysis.config import DetectorConfig
 from railtwin.analysis.detectors import Context, is_confirmed, support
 
@@ -59,6 +63,7 @@ class RootCause:
         windows: Analysis windows of the line.
         channels: Channels carrying it.
         summary: One sentence.
+        axle_phase: The axle-box phase evidence weighed in, or None.
     """
 
     source: str
@@ -72,6 +77,7 @@ class RootCause:
     windows: int
     channels: tuple[int, ...]
     summary: str
+    axle_phase: PhaseEvidence | None = None
 
     def as_dict(self) -> dict[str, object]:
         """Plain record for JSON."""
@@ -87,6 +93,7 @@ class RootCause:
             'windows': self.windows,
             'channels': list(self.channels),
             'summary': self.summary,
+            'axle_phase': None if self.axle_phase is None else self.axle_phase.as_dict(),
         }
 
 
@@ -114,7 +121,7 @@ def rank_root_cause(
         return None
     line = max(lines, key=lambda s: (is_confirmed(s, cfg), s.windows, s.amp_max))
     sup = support(line, ctx.min_windows, cfg, now_s)
-    options = plausible(match_line(line, candidates, cfg), cfg)
+    options, evidence = ctx.options(line, candidates, cfg)
     total = sum(m.probability for m in options) or 1.0
     ranked = tuple(
         RankedCause(
@@ -131,11 +138,14 @@ def rank_root_cause(
         summary = f'speed line {lam} {where} fits no wheel order and no track spacing'
     elif len(ranked) == 1:
         verdict = ranked[0].kind
-        summary = f'{ranked[0].kind} ({ranked[0].label}): {lam} {where}; no other candidate fits'
+        alone = 'the axle-box phases rule out the rest' if evidence is not None else 'no other candidate fits'
+        summary = f'{ranked[0].kind} ({ranked[0].label}): {lam} {where}; {alone}'
     else:
         verdict = 'undecided'
         names = ' or '.join(f'{r.kind} {r.label} ({r.expected_wavelength:.3f} m)' for r in ranked)
         summary = f'undecided: {lam} {where} fits {names}; a more precise speed or more speeds are needed'
+    if evidence is not None:
+        summary += f'; {evidence.summary}'
     if not is_confirmed(line, cfg):
         summary += ' (seen at one speed only)'
     return RootCause(
@@ -150,4 +160,5 @@ def rank_root_cause(
         windows=line.windows,
         channels=line.channels,
         summary=summary,
+        axle_phase=evidence,
     )

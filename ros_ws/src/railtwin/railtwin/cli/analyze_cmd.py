@@ -153,6 +153,7 @@ class _Twin:
     modes: tuple[ModeLike, ...] = ()
     rolling_radius: float | None = None
     spacings: dict[str, float] = field(default_factory=dict)
+    axle_positions: dict[str, float] = field(default_factory=dict)
     description: str = 'none'
 
 
@@ -161,6 +162,7 @@ def _from_preset(name: str, overrides: list[str]) -> _Twin:
     try:
         from railtwin.dynamics import (  # noqa: PLC0415  # optional: only for --twin
             attributable_modes,
+            axle_positions,
             load_preset,
             rolling_radius,
         )
@@ -170,10 +172,11 @@ def _from_preset(name: str, overrides: list[str]) -> _Twin:
         modes = tuple(attributable_modes(preset))
         radius = float(rolling_radius(preset))
         spacings = dict(preset.track_spacings())
+        axles = axle_positions(preset)
     except (ImportError, AttributeError) as err:
         msg = f'--twin {name}: the dynamics core is not available ({err})'
         raise RailtwinError(msg) from err
-    return _Twin(modes, radius, spacings, f'preset {name}')
+    return _Twin(modes, radius, spacings, axles, f'preset {name}')
 
 
 def _parse_spacings(items: list[str]) -> dict[str, float]:
@@ -275,7 +278,14 @@ def analyze(args: argparse.Namespace, *, reference: bool = False) -> Analysis:  
     radius = args.rolling_radius if args.rolling_radius is not None else twin.rolling_radius
     spacings = _parse_spacings(args.spacing) or twin.spacings or dict(DEFAULT_TRACK_SPACINGS)
     config = _config(args)
-    analyzer = Analyzer(config, layout, modes=twin.modes, rolling_radius=radius, track_spacings=spacings)
+    analyzer = Analyzer(
+        config,
+        layout,
+        modes=twin.modes,
+        rolling_radius=radius,
+        track_spacings=spacings,
+        axle_positions=twin.axle_positions,
+    )
     with ExitStack() as stack:
         main = stack.enter_context(BagReader(args.bag))
         override = main.custom_data.get(RATE_OVERRIDE_KEY)

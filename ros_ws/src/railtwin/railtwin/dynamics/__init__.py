@@ -32,7 +32,7 @@ from railtwin.dynamics.excitation import (
     TrackIrregularity,
     WheelOutOfRoundness,
 )
-from railtwin.dynamics.freq import SweepResult, attributable_modes, sweep
+from railtwin.dynamics.freq import SweepResult, attributable_modes, axle_positions, sweep
 from railtwin.dynamics.indices import rms, sperling, sperling_weight
 from railtwin.dynamics.irregularity import realise
 from railtwin.dynamics.modal import MODE_KINDS, Mode, ModeKind, modal_analysis
@@ -67,6 +67,7 @@ __all__ = [
     'TrackIrregularity',
     'WheelOutOfRoundness',
     'attributable_modes',
+    'axle_positions',
     'build_model',
     'checked_model',
     'default_excitation',

@@ -23,7 +23,7 @@ from railtwin.dynamics.indices import Direction, sperling_lines
 from railtwin.dynamics.modal import ComplexArray, Mode, modal_analysis, mode_of, state_space
 from railtwin.dynamics.model import FloatArray, Model
 from railtwin.dynamics.params import Preset
-from railtwin.dynamics.scenarios import default_excitation
+from railtwin.dynamics.scenarios import WHEELS_PER_AXLE, axle_names, default_excitation
 from railtwin.dynamics.vehicles import build_model
 from railtwin.errors import RailtwinError
 from railtwin.layout import Axis
@@ -283,3 +283,22 @@ def attributable_modes(preset: Preset) -> list[Mode]:
     """
     model = build_model(preset)
     return excitable_modes(model, default_excitation(preset).harmonics(model), modal_analysis(model))
+
+
+def axle_positions(preset: Preset) -> dict[str, float]:
+    """Longitudinal place (m, forward of the car centre) of the axle under each axle-box sensor.
+
+    Where a track feature reaches the axle (the axle-box phases of ``railtwin.analysis.axlephase``):
+    the mean x of the axle position's wheel contacts, for every axle-box location the model has
+    an output at.
+    """
+    model = build_model(preset)
+    x = model.contact_x
+    names = [n.replace('_', '/') for n in axle_names(len(model.contacts))]
+    modelled = {o.location for o in model.outputs}
+    return {
+        loc: float(np.mean(x[a * WHEELS_PER_AXLE : (a + 1) * WHEELS_PER_AXLE]))
+        for a, loc in enumerate(names)
+        if loc in modelled
+    }
+
