@@ -301,4 +301,3 @@ def axle_positions(preset: Preset) -> dict[str, float]:
         for a, loc in enumerate(names)
         if loc in modelled
     }
-
