@@ -318,7 +318,7 @@ class AnalysisNode(Node):
 
     def _statuses(self, out: AnalysisOutput) -> list[Status]:
         statuses = [
-            Status(s.level, f'analysis_node: stream {name}', s.message, hardware_id=name)
+            Status(s.level, f'analysis_node: stream {name}', s.message, values=s.values, hardware_id=name)
             for name, s in sorted(out.location_status.items())
         ]
         statuses += [

@@ -121,6 +121,23 @@ def test_all_channels_bad_is_error_and_silence_is_stale() -> None:
     assert later.location_status['/measured/floor/mid'].level == 'STALE'
 
 
+def test_a_stream_status_says_where_its_data_begins_and_what_was_lost() -> None:
+    # A late joiner: the stream's first block is sample 4000 (2 s after T0), then one block of
+    # 200 samples is lost. The values are what a restarted node's first window is measured from.
+    an = Analyzer()
+    blocks = _noise_blocks(6.0, start=4000)
+    del blocks[10]
+    for b in blocks:
+        an.feed_block('measured', b)
+    values = an.poll().location_status['/measured/floor/mid'].values
+    assert values['first_sample_stamp_ns'] == T0 + 2 * 10**9
+    assert values['last_block_stamp_ns'] == blocks[-1].stamp_ns
+    assert values['blocks'] == len(blocks) == 59
+    assert values['gaps'] == 1
+    assert values['lost_samples'] == 200
+    assert values['sample_rate_hz'] == FS
+
+
 def test_a_lost_block_skips_the_windows_spanning_it() -> None:
     an = Analyzer()
     blocks = _noise_blocks(12.0)

@@ -589,16 +589,28 @@ def _check_source(source: str) -> None:
 def _stream_status(st: _StreamState | None, now: int, timeout_s: float) -> Status:
     if st is None or st.stream.last_block_stamp_ns is None:
         return Status('STALE', 'no data yet')
-    age = (now - st.stream.last_block_stamp_ns) / NS_PER_S
+    s, c = st.stream, st.stream.counters
+    # Where the data the analysis holds begins and ends (a restarted node, a late joiner: its
+    # first window cannot begin before first_sample_stamp_ns), and the quality counters.
+    values: dict[str, int | float | str] = {
+        'blocks': c.blocks,
+        'first_sample_stamp_ns': s.first_stamp_ns if s.first_stamp_ns is not None else -1,
+        'last_block_stamp_ns': s.last_block_stamp_ns,
+        'sample_rate_hz': s.sample_rate,
+        'gaps': c.gaps,
+        'lost_samples': c.lost_samples,
+        'restarts': c.restarts,
+    }
+    age = (now - s.last_block_stamp_ns) / NS_PER_S
     if age > timeout_s:
-        return Status('STALE', f'no data for {age:.1f} s')
+        return Status('STALE', f'no data for {age:.1f} s', values)
     if st.last_total and st.last_valid == 0:
-        return Status('ERROR', 'every channel of the latest window holds NaN, Inf or clipped samples')
+        return Status('ERROR', 'every channel of the latest window holds NaN, Inf or clipped samples', values)
     if st.last_trouble_ns is not None and (now - st.last_trouble_ns) / NS_PER_S < WARN_HOLD_S:
-        c = st.stream.counters
         return Status(
             'WARN',
             f'recent data trouble: {c.gaps} gap(s), {c.skipped_windows} skipped channel window(s), '
             f'{c.restarts} restart(s)',
+            values,
         )
-    return Status('OK', f'{st.stream.counters.blocks} blocks')
+    return Status('OK', f'{c.blocks} blocks', values)

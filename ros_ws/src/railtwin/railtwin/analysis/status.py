@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Literal
 
 StatusLevel = Literal['OK', 'WARN', 'ERROR', 'STALE']
@@ -10,7 +11,8 @@ StatusLevel = Literal['OK', 'WARN', 'ERROR', 'STALE']
 
 @dataclass(frozen=True)
 class Status:
-    """A level and one line saying why."""
+    """A level, one line saying why, and key-value details (the unit in the key)."""
 
     level: StatusLevel
     message: str
+    values: Mapping[str, int | float | str] = field(default_factory=dict)

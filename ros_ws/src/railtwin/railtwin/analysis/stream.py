@@ -101,6 +101,7 @@ class LocationStream:
         self._last_stamp_ns = -1
         self._run_start = 0  # first index of the current contiguous run
         self.first_index = 0  # first index since the stream (re)started
+        self.first_stamp_ns: int | None = None  # stamp of that sample
         self._origin = (0, 0)  # (index, stamp_ns) of a reference sample of the current run
         self.last_block_stamp_ns: int | None = None
 
@@ -158,6 +159,7 @@ class LocationStream:
         self._bad_runs = [deque() for _ in range(c)]
         self._run_start = block.first_sample_index
         self.first_index = block.first_sample_index
+        self.first_stamp_ns = block.stamp_ns
         self._origin = (block.first_sample_index, block.stamp_ns)
         self._next_index = block.first_sample_index
 

@@ -30,6 +30,13 @@ from railtwin.topics import ACCEL_BLOCK_TYPE
 
 #: custom_data key of the recorder summary.
 SUMMARY_KEY = 'railtwin.recorder_summary'
+#: The recorder's chunk size (bytes, uncompressed). The mcap writer keeps an index record of
+#: every chunk in memory until the summary is written at the end (measured: 1.4 kB a chunk with
+#: 14 channels), so the recorder's memory grows with its chunk count. Chunks as large as the
+#: data of one flush interval make that one chunk a second (5 MB an hour) even at 10x: the twin's
+#: 13 streams are about 3.4 MB/s there, which 1 MiB chunks cut into 3.5 chunks a second (the
+#: one-hour soak: +18 MB). Durability is unchanged: the flush interval still closes a chunk.
+RECORDER_CHUNK_SIZE = 8 * CHUNK_SIZE
 
 
 @dataclass
@@ -59,7 +66,7 @@ class Recorder:
         self,
         folder: Path | str,
         *,
-        chunk_size: int = CHUNK_SIZE,
+        chunk_size: int = RECORDER_CHUNK_SIZE,
         flush_interval: float = FLUSH_INTERVAL_S,
         clock: Callable[[], float] = time.monotonic,
         metadata: dict[str, str] | None = None,
