@@ -589,19 +589,19 @@ def _check_source(source: str) -> None:
 def _stream_status(st: _StreamState | None, now: int, timeout_s: float) -> Status:
     if st is None or st.stream.last_block_stamp_ns is None:
         return Status('STALE', 'no data yet')
-    s, c = st.stream, st.stream.counters
+    s, c, last_ns = st.stream, st.stream.counters, st.stream.last_block_stamp_ns
     # Where the data the analysis holds begins and ends (a restarted node, a late joiner: its
     # first window cannot begin before first_sample_stamp_ns), and the quality counters.
     values: dict[str, int | float | str] = {
         'blocks': c.blocks,
         'first_sample_stamp_ns': s.first_stamp_ns if s.first_stamp_ns is not None else -1,
-        'last_block_stamp_ns': s.last_block_stamp_ns,
+        'last_block_stamp_ns': last_ns,
         'sample_rate_hz': s.sample_rate,
         'gaps': c.gaps,
         'lost_samples': c.lost_samples,
         'restarts': c.restarts,
     }
-    age = (now - s.last_block_stamp_ns) / NS_PER_S
+    age = (now - last_ns) / NS_PER_S
     if age > timeout_s:
         return Status('STALE', f'no data for {age:.1f} s', values)
     if st.last_total and st.last_valid == 0:
