@@ -296,7 +296,7 @@ class WavelengthDetector:
         verdict = (
             'undecided against ' + ', '.join(f'{o.candidate.kind} {o.candidate.label}' for o in rivals)
             if rivals
-            else 'the axle-box phases rule out the rest'
+            else 'the wavelength and the axle-box phases rule out the rest'
             if evidence is not None
             else 'no other candidate fits'
         )

@@ -138,7 +138,11 @@ def rank_root_cause(
         summary = f'speed line {lam} {where} fits no wheel order and no track spacing'
     elif len(ranked) == 1:
         verdict = ranked[0].kind
-        alone = 'the axle-box phases rule out the rest' if evidence is not None else 'no other candidate fits'
+        alone = (
+            'the wavelength and the axle-box phases rule out the rest'
+            if evidence is not None
+            else 'no other candidate fits'
+        )
         summary = f'{ranked[0].kind} ({ranked[0].label}): {lam} {where}; {alone}'
     else:
         verdict = 'undecided'
