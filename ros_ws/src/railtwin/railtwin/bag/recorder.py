@@ -32,10 +32,10 @@ from railtwin.topics import ACCEL_BLOCK_TYPE
 SUMMARY_KEY = 'railtwin.recorder_summary'
 #: The recorder's chunk size (bytes, uncompressed). The mcap writer keeps an index record of
 #: every chunk in memory until the summary is written at the end (measured: 1.4 kB a chunk with
-#: 14 channels), so the recorder's memory grows with its chunk count. Chunks as large as the
-#: data of one flush interval make that one chunk a second (5 MB an hour) even at 10x: the twin's
-#: 13 streams are about 3.4 MB/s there, which 1 MiB chunks cut into 3.5 chunks a second (the
-#: one-hour soak: +18 MB). Durability is unchanged: the flush interval still closes a chunk.
+#: 14 channels), so the recorder's memory grows with its chunk count. Chunks larger than the
+#: data of one flush interval make that one chunk a second (5 MB an hour) even at 10x, where the
+#: twin's 13 streams are 1.13 MB/s (the one-hour soak) and 1 MiB chunks closed about two a second
+#: (one by size, one by the flush). Durability is unchanged: the flush interval closes a chunk.
 RECORDER_CHUNK_SIZE = 8 * CHUNK_SIZE
 
 
