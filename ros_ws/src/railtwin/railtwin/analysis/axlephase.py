@@ -67,8 +67,6 @@ MIN_COHERENCE = 0.5
 SPEED_BIN = 0.25
 #: Window groups waiting for their other axle boxes (bounded).
 MAX_PENDING = 16
-#: Windows of the axle boxes belong together when their ends agree to this (ns).
-_GROUP_NS = 100_000
 #: The log Bayes factor is bounded: beyond this the evidence is decisive either way.
 MAX_LOG_FACTOR = 50.0
 #: Nodes of the quadrature over the wavelength's scale error.
@@ -198,7 +196,7 @@ class AxlePhases:
         elif self._freqs.shape != res.seg_freqs.shape:  # another rate: a restarted stream
             self.clear()
             self._freqs = res.seg_freqs
-        key = (res.end_ns + _GROUP_NS // 2) // _GROUP_NS
+        key = res.end_key  # the axle boxes' windows of one instant
         group = self._pending.setdefault(key, {})
         group[location] = (res.seg[:, :, j], speed)
         if len(group) == len(self._order):
@@ -237,24 +235,31 @@ class AxlePhases:
             windows += b.windows
         if windows < MIN_WINDOWS:
             return None
-        pooled = _Bin(cross, auto, windows)
-        return self._judge(pooled, wavelength, wavelength_sigma)
+        return self._judge(cross, auto, windows, wavelength=wavelength, wavelength_sigma=wavelength_sigma)
 
-    def _judge(self, pooled: _Bin, wavelength: float, wavelength_sigma: float) -> PhaseEvidence | None:
+    def _judge(
+        self,
+        cross: npt.NDArray[np.complex128],
+        auto: npt.NDArray[np.float64],
+        windows: int,
+        *,
+        wavelength: float,
+        wavelength_sigma: float,
+    ) -> PhaseEvidence | None:
         """Phases, their uncertainties and the Bayes factor of the pooled line (module docstring)."""
         order, positions = self._order, self.positions
-        averages = max(1.0, pooled.windows * self.seconds_per_window / self.segment_s)
+        averages = max(1.0, windows * self.seconds_per_window / self.segment_s)
         k = 2.0 * math.pi / wavelength
         ref = order[0]
         phases: list[AxlePhase] = []
         measured, offsets, kappas = [], [], []
         for a in range(1, len(order)):
-            denom = pooled.auto[a] * pooled.auto[0]
-            g2 = float(abs(pooled.cross[a]) ** 2 / denom) if denom > 0 else 0.0
+            denom = auto[a] * auto[0]
+            g2 = float(abs(cross[a]) ** 2 / denom) if denom > 0 else 0.0
             if g2 < MIN_COHERENCE:
                 continue
             offset = positions[order[a]] - positions[ref]
-            phi = float(np.angle(pooled.cross[a]))
+            phi = float(np.angle(cross[a]))
             sigma_phi = math.sqrt((1.0 - min(g2, 1.0)) / (2.0 * averages * g2))
             measured.append(phi)
             offsets.append(offset)
@@ -277,7 +282,7 @@ class AxlePhases:
         rel = wavelength_sigma / wavelength if math.isfinite(wavelength_sigma) else 0.0
         log_factor = _log_factor(np.array(measured), k * np.array(offsets), np.array(kappas), rel)
         bounded = max(-MAX_LOG_FACTOR, min(MAX_LOG_FACTOR, log_factor))
-        return PhaseEvidence(wavelength, pooled.windows, tuple(phases), bounded)
+        return PhaseEvidence(wavelength, windows, tuple(phases), bounded)
 
 
 def _log_factor(

@@ -2,7 +2,7 @@
 
 Per (channel, speed band, analysis band) and source, the accumulator keeps the sum of the
 amplitude spectra and of the mean squares of the windows (fixed size). Windows of the two
-sources that end at the same time (same stamp to 0.1 ms) are paired; their Welch
+sources that end at the same time (``WindowResult.end_key``: same stamp to 0.1 ms) are paired; their Welch
 segment FFTs add to the pooled auto- and cross-spectra, from which the magnitude-squared
 coherence C = |sum Sxy|^2 / (sum Sxx sum Syy) is read at the measured dominant line.
 Unpaired windows (the twin run on another clock) still give frequencies, amplitudes and
@@ -42,9 +42,6 @@ from railtwin.records import PlainRecord
 NO_SPEED_BAND = -1
 #: Unpaired windows waiting for their partner, per location (bounded).
 MAX_PENDING = 16
-#: Windows pair when their last samples carry the same stamp to within this (ns): well
-#: below half a sample period at 2 kHz, so only truly time-aligned windows are paired.
-_PAIR_NS = 100_000
 #: Fewest measured and twin windows for a row to compare anything.
 MIN_ROW_WINDOWS = 3
 #: Lowest coherence at the measured line for paired windows to count as the same vibration.
@@ -184,7 +181,7 @@ class Comparison:
         other = 'sim' if source == 'measured' else 'measured'
         mine = self._pending.setdefault((source, location + '|' + res.band.name), OrderedDict())
         theirs = self._pending.setdefault((other, location + '|' + res.band.name), OrderedDict())
-        key = round(res.end_ns / _PAIR_NS)
+        key = res.end_key
         partner = theirs.pop(key, None)
         if partner is None:
             mine[key] = res

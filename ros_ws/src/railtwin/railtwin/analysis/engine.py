@@ -594,7 +594,7 @@ def _stream_status(st: _StreamState | None, now: int, timeout_s: float) -> Statu
     # first window cannot begin before first_sample_stamp_ns), and the quality counters.
     values: dict[str, int | float | str] = {
         'blocks': c.blocks,
-        'first_sample_stamp_ns': s.first_stamp_ns if s.first_stamp_ns is not None else -1,
+        'first_sample_stamp_ns': s.first_stamp_ns,
         'last_block_stamp_ns': last_ns,
         'sample_rate_hz': s.sample_rate,
         'gaps': c.gaps,

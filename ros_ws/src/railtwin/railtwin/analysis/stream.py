@@ -101,7 +101,7 @@ class LocationStream:
         self._last_stamp_ns = -1
         self._run_start = 0  # first index of the current contiguous run
         self.first_index = 0  # first index since the stream (re)started
-        self.first_stamp_ns: int | None = None  # stamp of that sample
+        self.first_stamp_ns = 0  # stamp of that sample
         self._origin = (0, 0)  # (index, stamp_ns) of a reference sample of the current run
         self.last_block_stamp_ns: int | None = None
 

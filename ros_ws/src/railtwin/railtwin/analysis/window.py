@@ -34,6 +34,11 @@ from railtwin.analysis.spectra import (
 from railtwin.analysis.speed import WindowSpeed, wavelength, wheel_order
 from railtwin.layout import Axis
 
+#: Windows of two streams (two sources, two locations) are the same instant's when their last
+#: samples carry the same stamp to within this (ns): well below half a sample period at 2 kHz,
+#: so only truly time-aligned windows go together.
+SAME_END_NS = 100_000
+
 
 @dataclass(frozen=True)
 class WindowResult:
@@ -81,6 +86,11 @@ class WindowResult:
     dominant_frequency: F64
     dominant_amplitude: F64
     peaks: tuple[Peaks | None, ...]
+
+    @property
+    def end_key(self) -> int:
+        """The window's end on the ``SAME_END_NS`` grid: equal for time-aligned windows."""
+        return round(self.end_ns / SAME_END_NS)
 
     @property
     def df(self) -> float:
