@@ -34,9 +34,18 @@ def finish(node: Node, code: int = 0) -> None:
     try_shutdown()
 
 
-def _shutdown_is_rclpys(signum: int, frame: object) -> None:
-    """SIGINT's Python handler: nothing to do, rclpy's handler has begun the shutdown."""
-    del signum, frame
+#: Signals that arrived while only the Python handler was installed (just before rclpy.init).
+_SIGNALLED: list[int] = []
+
+
+def _note_signal(signum: int, frame: object) -> None:
+    """SIGINT's and SIGTERM's Python handler: it only takes note.
+
+    Once rclpy.init has run, rclpy's handler (which calls this one) has begun the orderly
+    shutdown; before, nothing has, and :func:`run_node` ends on the note.
+    """
+    del frame
+    _SIGNALLED.append(signum)
 
 
 def run_node(make: Callable[[], Node], args: Sequence[str] | None = None) -> int:
@@ -45,17 +54,22 @@ def run_node(make: Callable[[], Node], args: Sequence[str] | None = None) -> int
     A :class:`RailtwinError` raised while building or spinning (a bad parameter or input file)
     is logged as one line and gives exit code 2.
     """
-    # SIGINT as SIGTERM: rclpy's own handler (installed by init for both) wakes the executor
-    # from C and shuts the context down. It also chains to the Python handler it found, which
-    # for SIGINT was the KeyboardInterrupt one: raised at whatever bytecode ran next, it could
-    # cut a bag write between the message and its count (CI: metadata 168 messages, the MCAP
-    # file 169). A Python handler that does nothing leaves only the orderly shutdown.
-    signal.signal(signal.SIGINT, _shutdown_is_rclpys)
+    # rclpy's own handlers (installed by init for SIGINT and SIGTERM) wake the executor from C
+    # and shut the context down; each also chains to the Python handler it found. Those were
+    # railtwin_ros.entry's start-up handlers raising SystemExit (and KeyboardInterrupt's for
+    # SIGINT before that), which Python raises at whatever bytecode runs next: it cut a bag
+    # write between the message and its count (CI: metadata 168 messages, the MCAP file 169)
+    # and an executor's Task half-built in its __init__ (CI: a traceback from Future.__del__ on
+    # SIGTERM). A Python handler that only takes note leaves the orderly shutdown alone. Python
+    # handlers alone would not do: they run only when the main thread next runs bytecode, so a
+    # node idle in the executor's wait (a replay between two messages) would never see them.
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _note_signal)
     rclpy.init(args=None if args is None else list(args))
+    if _SIGNALLED:  # stopped in the instant between the two: nothing was started
+        try_shutdown()
+        return 0
 
-    # SIGTERM is left to rclpy's own handler: a Python handler here ran only when the main
-    # thread next ran bytecode, so a node idle in the executor's wait (a replay between two
-    # messages) never saw SIGTERM at all.
     node: Node | None = None
     code = 0
     try:
