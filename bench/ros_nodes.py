@@ -39,6 +39,7 @@ import psutil
 from ladder import SUSTAIN_S, climb
 from railtwin.bag import BagReader
 from railtwin.bag.peek import peek_block
+from railtwin.bag.player import DEFAULT_CLOCK_HZ
 from railtwin.cli.demo_cmd import run_config
 from railtwin.domains import leased_domain
 from railtwin.layout import load_layout
@@ -108,9 +109,9 @@ def _replayed_samples(bag: Path, offset: float) -> int:
 
 
 def _tail(rate: float) -> int:
-    # The twin stops where the replay's last /clock tick (100 Hz of wall time) left it, plus the
-    # block in progress: that many samples at the end are not a loss.
-    return round(rate / 100.0 * RATE) + 200
+    # The twin stops where the replay's last /clock tick (DEFAULT_CLOCK_HZ of wall time) left it,
+    # plus the block in progress: that many samples at the end are not a loss.
+    return round(rate / DEFAULT_CLOCK_HZ * RATE) + 200
 
 
 def _run(bag: Path, bag_s: float, rate: float, data_s: float, *, sample_cpu: bool = False) -> dict[str, Any]:

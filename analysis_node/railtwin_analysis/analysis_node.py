@@ -43,7 +43,7 @@ from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_msgs.msg import Comparison, Detection, Spectrum
 from railtwin_ros.convert import block_from_msg, odom_from_msg, time_msg
 from railtwin_ros.diagnostics import Status, to_array
-from railtwin_ros.draining import subscribe_draining, take_queued
+from railtwin_ros.draining import PolledIntake, take_queued
 from railtwin_ros.lifecycle import run_node
 from railtwin_ros.params import ParamSpec, declare
 from railtwin_ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, STREAM_QOS, stream_qos
@@ -194,12 +194,13 @@ class AnalysisNode(Node):
         self._full = bool(p['full_spectra'])
         qos = stream_qos(p['qos'])
         self._odom_subs: list[tuple[Subscription, Callable[[Odometry], None]]] = []
+        intake = PolledIntake(self)
         for source in sources:
             for loc in layout.locations:
                 topic = accel_topic(source, loc)
-                subscribe_draining(self, AccelBlockMsg, topic, self._on_block(source, topic), qos)
+                intake.subscribe(AccelBlockMsg, topic, self._on_block(source, topic), qos)
             on_odom = self._on_odom(source)
-            odom_sub = subscribe_draining(self, Odometry, odom_topic(source), on_odom, qos)
+            odom_sub = intake.subscribe(Odometry, odom_topic(source), on_odom, qos, first=True)
             self._odom_subs.append((odom_sub, on_odom))
         self._spectrum_pub = self.create_publisher(Spectrum, SPECTRUM_TOPIC, 50)
         # Opt-in: 102 more writers (both sources) cost discovery and, published, serialisation
@@ -249,11 +250,12 @@ class AnalysisNode(Node):
     def _catch_up_odometry(self) -> None:
         """Take the odometry the middleware already holds, before a block is analysed.
 
-        Each topic takes its own queue in its callback (``subscribe_draining``), but the topics
-        take turns: when the node is behind (a loaded machine, a fast replay), a location's
-        queued blocks are analysed before the odometry's turn, so a window could get the speed of
-        its beginning or none (wrong wavelengths, lost findings). Taking the odometry first
-        makes each window's speed as complete as what has arrived.
+        The intake takes the odometry first in each round, but the round then takes the blocks
+        for a while, and odometry that arrives meanwhile would wait for the next round: when the
+        node is behind (a loaded machine, a fast replay, or a draining ``sensor_data``
+        subscription), a location's blocks would be analysed before their speed, so a window
+        could get the speed of its beginning or none (wrong wavelengths, lost findings). Taking
+        the odometry before each block makes each window's speed as complete as what has arrived.
         """
         for sub, on_odom in self._odom_subs:
             take_queued(sub, on_odom, most=MAX_ODOM_CATCH_UP)

@@ -36,7 +36,7 @@ from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_ros.backpressure import publish_held, wait_delivered
 from railtwin_ros.convert import block_to_msg, odom_from_msg, odom_to_msg
 from railtwin_ros.diagnostics import Level, Status, to_array
-from railtwin_ros.draining import subscribe_draining
+from railtwin_ros.draining import PolledIntake
 from railtwin_ros.gate import SubscriberGate
 from railtwin_ros.lifecycle import finish, run_node
 from railtwin_ros.params import ParamSpec, declare, refusal
@@ -182,6 +182,8 @@ class SimNode(Node):
         )
         self._qos = qos
         self._odom_topic = p['odom_topic']
+        # Odometry is taken by the tick itself (reliable streams), not a wake-up per message.
+        self._intake = PolledIntake(self, period_s=None)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(float(p['tick_period']), self._tick, clock=steady)
         self.create_timer(float(p['diagnostics_period']), self._publish_diagnostics, clock=steady)
@@ -274,7 +276,7 @@ class SimNode(Node):
         self._gate = None
         self._state = self._waiting_state()
         if self._follow:
-            subscribe_draining(self, Odometry, self._odom_topic, self._on_odom, self._qos)
+            self._intake.subscribe(Odometry, self._odom_topic, self._on_odom, self._qos)
         return True
 
     def _origin(self, now_ns: int) -> int | None:
@@ -285,6 +287,7 @@ class SimNode(Node):
     def _tick(self) -> None:
         if not self._gate_open():
             return
+        self._intake.take()  # the odometry that has arrived, before the due blocks are made
         now = self.get_clock().now().nanoseconds
         if now <= 0:
             return  # use_sim_time and no /clock yet

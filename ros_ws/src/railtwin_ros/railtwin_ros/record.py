@@ -1,6 +1,8 @@
 """``record``: write chosen topics to an MCAP bag (the twin's ``ros2 bag record``).
 
-Subscriptions take the serialized messages (``raw=True``) and hand them to the core
+Subscriptions take the serialized messages (``raw=True``), in rounds of the node's intake
+(:class:`railtwin_ros.draining.PolledIntake`, 20 a second: a message's log time is the node
+clock when its round took it, at most a round after it arrived), and hand them to the core
 :class:`railtwin.bag.recorder.Recorder`, which writes chunked, zstd-compressed MCAP with CRCs
 and the full message definitions, flushes a chunk every second, and counts lost, repeated and
 out-of-order blocks from ``first_sample_index``. SIGINT and SIGTERM close the bag cleanly and
@@ -20,7 +22,7 @@ from railtwin.layout import load_layout
 from railtwin.topics import ACCEL_BLOCK_TYPE, ODOMETRY_TYPE, SOURCES, accel_topic, odom_topic
 from rclpy.node import Node
 
-from railtwin_ros.draining import subscribe_draining
+from railtwin_ros.draining import PolledIntake
 from railtwin_ros.lifecycle import run_node
 from railtwin_ros.msgtypes import message_class
 from railtwin_ros.params import ParamSpec, declare
@@ -58,6 +60,7 @@ class RecordNode(Node):
         self._recorder = Recorder(p['output'], metadata={'recorded_by': 'railtwin_ros/record'})
         self._qos = stream_qos(p['qos'])
         self._pending = set(wanted)
+        self._intake = PolledIntake(self)
         self._subs: dict[str, Any] = {}
         for topic in wanted:
             known = _known_type(topic)
@@ -75,7 +78,7 @@ class RecordNode(Node):
         def on_message(data: bytes) -> None:
             self._recorder.write(topic, msgtype, self.get_clock().now().nanoseconds, data)
 
-        self._subs[topic] = subscribe_draining(self, cls, topic, on_message, self._qos, raw=True)
+        self._subs[topic] = self._intake.subscribe(cls, topic, on_message, self._qos, raw=True)
         self._pending.discard(topic)
 
     def _discover(self) -> None:

@@ -24,7 +24,7 @@ import threading
 import time
 from typing import Any
 
-from railtwin.bag.player import Player, PlayerOptions
+from railtwin.bag.player import DEFAULT_CLOCK_HZ, Player, PlayerOptions
 from railtwin.blocks import NS_PER_S
 from railtwin.errors import RailtwinError
 from railtwin.follow import MAX_GAP_S
@@ -53,7 +53,10 @@ SPECS = (
     ParamSpec('topics', [''], 'topics to play (empty: all)', read_only=True),
     ParamSpec('remap', [''], 'output names, each "from:=to"', read_only=True),
     ParamSpec(
-        'clock', 100.0, 'publish the bag time on /clock at this rate (Hz of wall time; 0: off)', minimum=0.0
+        'clock',
+        DEFAULT_CLOCK_HZ,
+        'publish the bag time on /clock at this rate (Hz of wall time; 0: off)',
+        minimum=0.0,
     ),
     ParamSpec('start_paused', default=False, description='begin paused (~/resume starts)', read_only=True),
     ParamSpec(

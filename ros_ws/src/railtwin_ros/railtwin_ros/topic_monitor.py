@@ -25,7 +25,7 @@ from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from rclpy.node import Node
 
 from railtwin_ros.convert import time_ns
-from railtwin_ros.draining import subscribe_draining
+from railtwin_ros.draining import PolledIntake
 from railtwin_ros.lifecycle import finish, run_node
 from railtwin_ros.params import ParamSpec, declare
 from railtwin_ros.qos import STREAM_QOS, stream_qos
@@ -77,8 +77,9 @@ class TopicMonitor(Node):
         self._t_start = time.monotonic()
         self._printed = 0
         qos = stream_qos(p['qos'])
+        intake = PolledIntake(self)
         for topic in topics:
-            subscribe_draining(self, AccelBlockMsg, topic, self._callback(topic), qos)
+            intake.subscribe(AccelBlockMsg, topic, self._callback(topic), qos)
         self.create_timer(0.2, self._tick)
 
     def _callback(self, topic: str) -> Callable[[AccelBlockMsg], None]:

@@ -70,6 +70,13 @@ class Event(NamedTuple):
     iteration: int
 
 
+#: Clock ticks per wall second (Hz) unless told otherwise: ``ros2 bag play --clock``'s own default.
+#: Every ``use_sim_time`` node wakes for every tick: at 100 Hz the demo's /clock alone cost sim_node
+#: 8.5 % and analysis_node 7 % of a core at 1x (make bench's nodes trial, 2026-12-15), and 40 Hz
+#: still steps the clock by a quarter of a 0.1 s block at 1x.
+DEFAULT_CLOCK_HZ = 40.0
+
+
 @dataclass(frozen=True)
 class PlayerOptions:
     """What and how to play.
@@ -92,7 +99,7 @@ class PlayerOptions:
     rate: float = 1.0
     loop: bool = False
     start_paused: bool = False
-    clock_rate: float = 100.0
+    clock_rate: float = DEFAULT_CLOCK_HZ
     max_gap: float = MAX_GAP_S
     keep_gaps: bool = False
 
