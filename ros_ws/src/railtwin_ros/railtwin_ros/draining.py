@@ -103,8 +103,9 @@ class PolledIntake:
 
     An executor wake-up costs far more than taking a message: it rebuilds its wait set of every
     subscription and timer of the node, waits, and dispatches one callback. With a wake-up per
-    message, the demo's analysis_node spent 0.41 CPU-s per second of data at 1x (make bench), a
-    fifth of that at 10x where the draining callbacks found messages queued. The intake's
+    message, the demo's analysis_node spent 0.37-0.41 CPU-s per second of data at 1x (make
+    bench), a fifth of that at 10x where the draining callbacks found messages queued; taking in
+    rounds, 0.21 at 1x in the same trial (most of the rest was waking for /clock). The intake's
     subscriptions belong to a callback group the executor never runs, so DDS keeps their
     messages in the reader's history until a round of the intake's timer takes them all; the
     reliable KEEP_ALL profile loses nothing meanwhile (a full history holds the publisher back).
