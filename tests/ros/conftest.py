@@ -7,6 +7,7 @@ import subprocess
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 import rclpy
@@ -36,6 +37,25 @@ def spin_until(node: Node, done: Callable[[], bool], timeout: float = 120.0) -> 
     while not done() and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
     return done()
+
+
+def call_service(node: Node, srv_type: Any, name: str, request: Any, *, attempts: int = 3) -> Any:
+    """Call the service ``name`` from ``node`` and return its response (any service type).
+
+    ``wait_for_service`` sees only the server's request reader: a server that has not yet
+    matched the new client's response reader drops the response ("failed to send response
+    (timeout): client will not receive response", CI of bae2986 under load), so a request that
+    got no answer in 10 s is sent again. Every call the tests make this way is idempotent.
+    """
+    cli = node.create_client(srv_type, name)
+    assert cli.wait_for_service(timeout_sec=15.0), name
+    for _ in range(attempts):
+        future = cli.call_async(request)
+        rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)
+        if future.done() and future.result() is not None:
+            return future.result()
+        cli.remove_pending_request(future)
+    pytest.fail(f'{name}: no response to {attempts} requests')
 
 
 def spin_for(node: Node, seconds: float) -> None:

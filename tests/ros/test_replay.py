@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 from railtwin.bag import BagReader
 from railtwin.bag.codec import stamp_to_ns
 from railtwin.blocks import NS_PER_S
@@ -21,7 +20,7 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from tests.conftest import ROOT, RosRun, last_json
-from tests.ros.conftest import spin_until
+from tests.ros.conftest import call_service, spin_until
 
 BAG = ROOT / 'bags' / 'suspended_monorail_reference'
 
@@ -65,14 +64,6 @@ def test_every_block_arrives_in_order_with_the_recorded_stamps(
         assert counts['stamp_errors'] == 0  # stamps = recorded first stamp + index / rate
 
 
-def _call(node: Node, srv_type: type, name: str, request: object) -> object:
-    cli = node.create_client(srv_type, name)
-    assert cli.wait_for_service(timeout_sec=10.0), name
-    future = cli.call_async(request)
-    rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)
-    return future.result()
-
-
 def _clock_ticks(node: Node, clocks: list[tuple[float, int]], ticks: int) -> list[tuple[float, int]]:
     """The next ``ticks`` /clock messages: (receive time s, bag time ns)."""
     clocks.clear()
@@ -107,19 +98,21 @@ def test_pause_resume_and_rate_change_while_playing(ros: RosRun, client: Node, t
 
     client.create_subscription(Clock, '/clock', on_clock, 10)
     ros.start('railtwin_ros', 'replay', bag=str(BAG), start_paused=True, loop=True, delay=0.5)
-    res = _call(client, Trigger, '/replay/pause', Trigger.Request())  # idempotent while paused
-    assert res.success  # type: ignore[attr-defined]
+    res = call_service(client, Trigger, '/replay/pause', Trigger.Request())  # idempotent while paused
+    assert res.success
     assert len({c for _, c in _clock_ticks(client, clocks, 50)}) == 1  # paused: the clock stands
-    assert _call(client, Trigger, '/replay/resume', Trigger.Request()).success  # type: ignore[attr-defined]
+    assert call_service(client, Trigger, '/replay/resume', Trigger.Request()).success
     _clock_ticks(client, clocks, 2)  # the service reply may precede the next tick
     assert _rate(_clock_ticks(client, clocks, 150)) == pytest.approx(1.0, rel=0.2)
     request = SetRate.Request()
     request.rate = 4.0
-    assert _call(client, SetRate, '/replay/set_rate', request).success  # type: ignore[attr-defined]
+    assert call_service(client, SetRate, '/replay/set_rate', request).success
     _clock_ticks(client, clocks, 2)
     assert _rate(_clock_ticks(client, clocks, 150)) == pytest.approx(4.0, rel=0.2)
     request.rate = -1.0
-    refused = _call(client, SetRate, '/replay/set_rate', request)
-    assert not refused.success  # type: ignore[attr-defined]
-    assert 'must be a number > 0' in refused.message  # type: ignore[attr-defined]
-    assert _call(client, Trigger, '/replay/toggle_paused', Trigger.Request()).message == 'paused'  # type: ignore[attr-defined]
+    refused = call_service(client, SetRate, '/replay/set_rate', request)
+    assert not refused.success
+    assert 'must be a number > 0' in refused.message
+    # Not idempotent: sent once (a second request after a dropped response would toggle back).
+    toggled = call_service(client, Trigger, '/replay/toggle_paused', Trigger.Request(), attempts=1)
+    assert toggled.message == 'paused'

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from railtwin.bag import BagReader
 from railtwin.bag.codec import stamp_to_ns
@@ -26,7 +25,7 @@ from std_srvs.srv import Trigger
 
 from tests.conftest import ROOT, RosRun, last_json
 from tests.railtwin.dynamics.hand import R_ROLL, two_dof_floor_rms
-from tests.ros.conftest import spin_until, start_replay
+from tests.ros.conftest import call_service, spin_until, start_replay
 from tests.ros.recording import wait_recorded
 
 BAG = ROOT / 'bags' / 'suspended_monorail_reference'
@@ -161,15 +160,11 @@ def test_the_twin_starts_anyway_when_its_subscribers_never_come(ros: RosRun) -> 
 
 
 def _set(node: Node, name: str, value: float) -> tuple[bool, str]:
-    cli = node.create_client(SetParameters, '/sim_node/set_parameters')
-    assert cli.wait_for_service(timeout_sec=15.0)
     req = SetParameters.Request()
     req.parameters = [
         Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
     ]
-    future = cli.call_async(req)
-    rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)
-    result = future.result().results[0]
+    result = call_service(node, SetParameters, '/sim_node/set_parameters', req).results[0]
     return bool(result.successful), str(result.reason)
 
 
@@ -328,12 +323,9 @@ def test_a_paused_replay_pauses_the_twin(ros: RosRun, client: Node) -> None:
     )
     frozen_ticks(100)
     assert received == []  # paused from the start: the clock stands still, the twin waits
-    cli = client.create_client(Trigger, '/replay/resume')
-    assert cli.wait_for_service(timeout_sec=10.0)
-    rclpy.spin_until_future_complete(client, cli.call_async(Trigger.Request()), timeout_sec=10.0)
+    call_service(client, Trigger, '/replay/resume', Trigger.Request())
     assert spin_until(client, lambda: len(received) >= 15)
-    pause = client.create_client(Trigger, '/replay/pause')
-    rclpy.spin_until_future_complete(client, pause.call_async(Trigger.Request()), timeout_sec=10.0)
+    call_service(client, Trigger, '/replay/pause', Trigger.Request())
     # The pause has reached the clock (10 ticks alike).
     assert spin_until(client, lambda: len(set(clocks[-10:])) == 1)
     held = frozen_ticks(100)  # the twin's blocks up to the held time are in
