@@ -43,14 +43,13 @@ from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
 from railtwin_msgs.msg import Comparison, Detection, Spectrum
 from railtwin_ros.convert import block_from_msg, odom_from_msg, time_msg
 from railtwin_ros.diagnostics import Status, to_array
-from railtwin_ros.draining import PolledIntake, take_queued
+from railtwin_ros.draining import PolledIntake
 from railtwin_ros.lifecycle import run_node
 from railtwin_ros.params import ParamSpec, declare
 from railtwin_ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, STREAM_QOS, stream_qos
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.node import Node
-from rclpy.subscription import Subscription
 from std_msgs.msg import String
 
 from railtwin_analysis.convert import detection_msg, row_msg, spectrum_msg
@@ -193,15 +192,12 @@ class AnalysisNode(Node):
         )
         self._full = bool(p['full_spectra'])
         qos = stream_qos(p['qos'])
-        self._odom_subs: list[tuple[Subscription, Callable[[Odometry], None]]] = []
-        intake = PolledIntake(self)
+        self._intake = PolledIntake(self)
         for source in sources:
             for loc in layout.locations:
                 topic = accel_topic(source, loc)
-                intake.subscribe(AccelBlockMsg, topic, self._on_block(source, topic), qos)
-            on_odom = self._on_odom(source)
-            odom_sub = intake.subscribe(Odometry, odom_topic(source), on_odom, qos, first=True)
-            self._odom_subs.append((odom_sub, on_odom))
+                self._intake.subscribe(AccelBlockMsg, topic, self._on_block(source, topic), qos)
+            self._intake.subscribe(Odometry, odom_topic(source), self._on_odom(source), qos, first=True)
         self._spectrum_pub = self.create_publisher(Spectrum, SPECTRUM_TOPIC, 50)
         # Opt-in: 102 more writers (both sources) cost discovery and, published, serialisation
         # per message; a topic nobody subscribes to is advertised (viewers list it) but skipped.
@@ -257,8 +253,7 @@ class AnalysisNode(Node):
         could get the speed of its beginning or none (wrong wavelengths, lost findings). Taking
         the odometry before each block makes each window's speed as complete as what has arrived.
         """
-        for sub, on_odom in self._odom_subs:
-            take_queued(sub, on_odom, most=MAX_ODOM_CATCH_UP)
+        self._intake.take_first(most=MAX_ODOM_CATCH_UP)
 
     def _on_block(self, source: str, topic: str) -> Callable[[AccelBlockMsg], None]:
         def callback(msg: AccelBlockMsg) -> None:

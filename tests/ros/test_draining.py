@@ -2,7 +2,8 @@
 
 In the test process over DDS (no other node): messages published to a polled subscription stay
 in the reader's history while the executor spins, and one round of the intake passes them all
-on, the ``first`` topics before the others. A KEEP_LAST subscription is not polled.
+on, the ``first`` topics before the others; ``take_first`` takes the ``first`` topics only. A
+KEEP_LAST subscription is not polled.
 """
 
 from __future__ import annotations
@@ -40,6 +41,12 @@ def test_a_round_takes_every_queued_message_odometry_first(client: Node) -> None
         odom.publish(String(data=str(i)))
     spin_for(client, 1.0)  # the executor spins: it must not deliver any of them
     assert got == []
+    deadline = time.monotonic() + 30
+    while not got and time.monotonic() < deadline:  # take_first: the odometry only
+        intake.take_first()
+        time.sleep(0.1)
+    assert got
+    assert {k for k, _ in got} == {'odom'}
 
     rounds: list[list[tuple[str, str]]] = []
     deadline = time.monotonic() + 30

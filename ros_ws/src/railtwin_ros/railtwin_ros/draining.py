@@ -112,8 +112,9 @@ class PolledIntake:
 
     Only RELIABLE KEEP_ALL subscriptions are polled: a KEEP_LAST reader (``sensor_data``) would
     drop what overflows its depth between two rounds, so those stay draining callbacks.
-    Subscriptions made with ``first=True`` (odometry) are taken before the others in each round,
-    so that the blocks of a round find the speed that arrived with them.
+    Subscriptions made with ``first=True`` (odometry), polled or draining, are taken before the
+    others in each round and by :meth:`take_first`, so that blocks find the speed that arrived
+    with them.
     """
 
     def __init__(
@@ -142,13 +143,24 @@ class PolledIntake:
     ) -> Subscription:
         """Subscribe ``callback`` to ``topic``: polled if ``qos`` is reliable KEEP_ALL, else draining."""
         polled = qos.reliability == ReliabilityPolicy.RELIABLE and qos.history == HistoryPolicy.KEEP_ALL
-        if not polled:
-            return subscribe_draining(self._node, msg_type, topic, callback, qos, raw=raw)
-        sub = self._node.create_subscription(
-            msg_type, topic, callback, qos, raw=raw, callback_group=self._group
-        )
-        (self._first if first else self._rest).append((sub, callback))
+        if polled:
+            sub = self._node.create_subscription(
+                msg_type, topic, callback, qos, raw=raw, callback_group=self._group
+            )
+            (self._first if first else self._rest).append((sub, callback))
+        else:
+            sub = subscribe_draining(self._node, msg_type, topic, callback, qos, raw=raw)
+            if first:  # still taken first by rounds and by take_first
+                self._first.append((sub, callback))
         return sub
+
+    def take_first(self, most: int | None = None) -> int:
+        """Only what the ``first`` topics hold (at most ``most`` of each); returns how many.
+
+        For a node that needs them before it handles a message of another topic (analysis_node:
+        the odometry that has arrived, before a block is analysed).
+        """
+        return sum(take_queued(sub, cb, most=most) for sub, cb in self._first)
 
     def take(self) -> int:
         """One round: every queued message, the ``first`` topics first; returns how many.
