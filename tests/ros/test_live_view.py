@@ -2,8 +2,9 @@
 
 A Foxglove client (the ``websockets`` library, subprotocol ``foxglove.sdk.v1``) is offered no
 capabilities, subscribes and receives messages shaped like the ROS ones; a ROS client receives the
-decimated waveform; the page, loaded in a real headless Chromium, shows the live speed, the
-spectrogram, the waveform, spectra per location and the findings; a screenshot is kept. With the
+decimated waveform; with sim_node running the twin beside the replay, the page, loaded in a real
+headless Chromium, shows the live speed, the spectrogram, the waveform, spectra per location and
+the findings, for the recording and for the twin (its spectra dashed); a screenshot is kept. With the
 ``parameters`` capability switched on, a Foxglove client reads and sets the watched channel and
 cannot set a read-only parameter.
 """
@@ -24,7 +25,8 @@ import pytest
 import websockets
 from geometry_msgs.msg import Vector3Stamped
 from playwright.sync_api import TimeoutError as PlaywrightTimeout
-from railtwin.topics import SPECTRUM_TOPIC, odom_topic, trace_topic
+from railtwin.layout import load_layout
+from railtwin.topics import SOURCES, SPECTRUM_TOPIC, odom_topic, trace_topic
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
@@ -37,9 +39,17 @@ TIMEOUT_S = 150.0
 #: What the page shows once everything is drawn, each as a JavaScript condition.
 DRAWN = {
     'the speed': "document.getElementById('speed-measured').textContent !== '--'",
-    'three spectrum plots': "document.querySelectorAll('.spectrum .main-svg').length >= 3",
+    "the twin's speed": "document.getElementById('speed-sim').textContent !== '--'",
+    'three spectrum plots': (
+        "[...document.querySelectorAll('.spectrum')].filter(d => d.querySelector('.main-svg')).length >= 3"
+    ),
     'a finding': "document.querySelectorAll('#findings .finding').length >= 1",
     'the spectrogram': "document.querySelector('#gram-measured .main-svg') !== null",
+    "the twin's spectrogram": "document.querySelector('#gram-sim .main-svg') !== null",
+    "the twin's spectra (dashed)": (
+        "[...document.querySelectorAll('.spectrum')].some(d => (d.data || []).some("
+        "t => t.name.startsWith('twin') && t.line.dash === 'dash'))"
+    ),
     'the waveform': "document.querySelector('#trace .main-svg') !== null",
     'the speed-frequency map': "document.querySelector('#map-measured .main-svg') !== null",
 }
@@ -87,7 +97,8 @@ async def _foxglove(port: int, topic: str) -> tuple[dict[str, Any], dict[str, An
 def test_live_page_and_foxglove_during_a_replay(ros: RosRun, client: Node) -> None:
     chromium_path()  # skip early without a browser
     http_port, fox_port = _free_port(), _free_port()
-    ros.start('railtwin_analysis', 'analysis_node', use_sim_time=True, sources=['measured'])
+    ros.start('railtwin_analysis', 'analysis_node', use_sim_time=True)
+    ros.start('railtwin_sim', 'sim_node', use_sim_time=True)
     ros.start('railtwin_ros', 'live_view', port=http_port, foxglove_port=fox_port)
     url = f'http://127.0.0.1:{http_port}/'
     _wait_http(url)
@@ -101,7 +112,7 @@ def test_live_page_and_foxglove_during_a_replay(ros: RosRun, client: Node) -> No
     client.create_subscription(
         Vector3Stamped, trace_topic('measured', 'floor/mid'), on_trace, qos_profile_sensor_data
     )
-    replay = start_replay(ros, rate=4.0, wait_for_subscribers=['/measured/odom:2'])
+    replay = start_replay(ros, rate=4.0, wait_for_subscribers=['/measured/odom:3'])
     info, odom = asyncio.run(_foxglove(fox_port, odom_topic('measured')))
     assert info['op'] == 'serverInfo'
     assert info['capabilities'] == []  # a client can publish, call or set nothing
@@ -181,3 +192,20 @@ def test_foxglove_parameters_only_when_switched_on(ros: RosRun) -> None:
     assert set(info['capabilities']) == {'parameters', 'parametersSubscribe'}  # nothing else
     assert changed['watch_channel'] == 31  # through the node's own parameter checks
     assert refused['port'] != 1  # read-only: refused, the value unchanged
+
+
+@pytest.mark.ros
+def test_every_channel_can_be_traced(ros: RosRun, client: Node) -> None:
+    """``trace_locations: ['all']``: a trace topic per location and source, 39 channels each."""
+    ros.start('railtwin_ros', 'live_view', port=0, foxglove_port=-1, trace_locations=['all'])
+    wanted = {trace_topic(src, loc) for src in SOURCES for loc in load_layout().locations}
+
+    def advertised() -> set[str]:
+        return {
+            n
+            for n, types in client.get_topic_names_and_types()
+            if 'geometry_msgs/msg/Vector3Stamped' in types
+        }
+
+    assert spin_until(client, lambda: wanted <= advertised(), TIMEOUT_S), sorted(wanted - advertised())
+    assert len(wanted) == 2 * 13

@@ -35,12 +35,16 @@ LAYOUT = load_layout()
 
 
 class Mode(NamedTuple):
-    """A twin mode, as the modal analysis would give it (synthetic)."""
+    """A twin mode, as the modal analysis would give it (synthetic).
+
+    ``at_sensors``: its shape at the vertical sensors (location -> amplitude), or None.
+    """
 
     frequency_hz: float
     kind: str
     label: str
     damping_ratio: float = 0.1
+    at_sensors: dict[str, float] | None = None
 
 
 @dataclass(frozen=True)

@@ -83,6 +83,8 @@ MAP_TOPIC = SPEED_MAP_TOPIC
 SPECTRUM_DEPTH = 500
 #: Locations traced by default: the ones the shipped layouts plot.
 TRACED = ('floor/mid', 'floor/front', 'bogie1/frame', 'bogie1/axle1')
+#: ``trace_locations`` value that traces every location of the layout (all 39 channels).
+ALL = 'all'
 #: Foxglove capabilities that can be switched on, and what each lets a client do.
 CAPABILITIES = {
     'parameters': "read and set live_view's writable parameters (watch_channel)",
@@ -113,7 +115,7 @@ SPECS = (
     ParamSpec(
         'trace_locations',
         list(TRACED),
-        "locations with a /view/<source>/<location>/trace topic (['']: none)",
+        "locations with a /view/<source>/<location>/trace topic (['all']: every location; ['']: none)",
         read_only=True,
     ),
     ParamSpec(
@@ -144,6 +146,8 @@ class LiveView(Node):
             msg = f'parameter foxglove_capabilities: unknown {", ".join(bad)} (known: {known})'
             raise RailtwinError(msg)
         traced = [loc for loc in p['trace_locations'] if loc]
+        if traced == [ALL]:
+            traced = list(self._layout.locations)
         for loc in traced:
             self._layout.at(loc)  # an unknown location: one-line LayoutError
         self._traced = set(traced)

@@ -21,8 +21,9 @@ axle boxes depart further from their wheels (a soft primary suspension near its 
 would need the twin's own prediction instead, which this module does not make.
 
 Measurement, per source and band: the windows of the vertical axle-box channels that end at
-the same instant are pooled per speed bin as Welch cross-spectra against a reference axle box,
-S_a = sum over segments of X_a conj(X_ref), with the auto-spectra beside them. For a line of
+the same instant are pooled per speed bin (``crossspectra``); against a reference axle box that
+gives the Welch cross-spectra S_a = sum over segments of X_a conj(X_ref), with the auto-spectra
+beside them. For a line of
 wavelength lambda, each bin contributes its spectral line nearest f = v / lambda; the pooled
 S_a gives the measured phase phi_a = arg S_a, the coherence g^2 = |S_a|^2 / (S_aa S_rr) and
 the standard deviation sqrt((1 - g^2) / (2 n g^2)) of the phase (Bendat and Piersol, Random
@@ -43,7 +44,6 @@ overstatement).
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
@@ -52,6 +52,7 @@ import numpy.typing as npt
 import scipy.special
 
 from railtwin.analysis.candidates import Match
+from railtwin.analysis.crossspectra import CrossSpectra
 from railtwin.analysis.window import WindowResult
 from railtwin.records import PlainRecord
 
@@ -63,10 +64,6 @@ MODEL_SIGMA_DEG = 12.5
 MIN_WINDOWS = 5
 #: Lowest coherence of an axle box with the reference at the line for its phase to count.
 MIN_COHERENCE = 0.5
-#: Speed bins of the pooled cross-spectra (m/s).
-SPEED_BIN = 0.25
-#: Window groups waiting for their other axle boxes (bounded).
-MAX_PENDING = 16
 #: The log Bayes factor is bounded: beyond this the evidence is decisive either way.
 MAX_LOG_FACTOR = 50.0
 #: Nodes of the quadrature over the wavelength's scale error.
@@ -141,20 +138,12 @@ class PhaseEvidence(PlainRecord):
 
 
 @dataclass
-class _Bin:
-    cross: npt.NDArray[np.complex128]  # (axles, lines): sum of X_a conj(X_ref)
-    auto: npt.NDArray[np.float64]  # (axles, lines): sum of |X_a|^2
-    windows: int = 0
-    speed_sum: float = 0.0
-
-
-@dataclass
 class AxlePhases:
     """Pooled axle-box cross-spectra of one source and band (bounded: one entry per speed bin).
 
     Args:
         positions: Axle-box location -> x of its axle (m, forward of the car centre); the first
-            in sorted order is the reference.
+            in sorted order of those the stream carries is the reference.
         seconds_per_window: Data seconds each window adds (the band's update interval).
         segment_s: Welch segment length of the band (s).
     """
@@ -162,80 +151,33 @@ class AxlePhases:
     positions: Mapping[str, float]
     seconds_per_window: float
     segment_s: float
-    _order: tuple[str, ...] = field(init=False)
-    _pending: OrderedDict[int, dict[str, tuple[npt.NDArray[np.complex64], float]]] = field(init=False)
-    _bins: dict[int, _Bin] = field(init=False)
-    _freqs: npt.NDArray[np.float64] | None = field(init=False)
+    _pool: CrossSpectra = field(init=False)
 
     def __post_init__(self) -> None:
         """The reference and empty pools."""
-        self._order = tuple(sorted(self.positions))
-        self.clear()
+        self._pool = CrossSpectra(sorted(self.positions))
 
     @property
     def usable(self) -> bool:
         """True with two axle boxes or more (one phase at least)."""
-        return len(self._order) >= 2  # noqa: PLR2004
+        return self._pool.usable
 
     def clear(self) -> None:
         """Forget everything pooled (a restart of the source)."""
-        self._pending = OrderedDict()
-        self._bins = {}
-        self._freqs = None
+        self._pool.clear()
 
     def add(self, location: str, res: WindowResult) -> None:
         """Take the vertical channel of one axle-box window (other locations are ignored)."""
-        if location not in self.positions or 'z' not in res.axes or not self.usable:
-            return
-        j = res.axes.index('z')
-        speed = res.speed.mean
-        if not (res.valid[j] and math.isfinite(speed) and speed > 0):
-            return
-        if self._freqs is None:
-            self._freqs = res.seg_freqs
-        elif self._freqs.shape != res.seg_freqs.shape:  # another rate: a restarted stream
-            self.clear()
-            self._freqs = res.seg_freqs
-        key = res.end_key  # the axle boxes' windows of one instant
-        group = self._pending.setdefault(key, {})
-        group[location] = (res.seg[:, :, j], speed)
-        if len(group) == len(self._order):
-            del self._pending[key]
-            self._pool(group)
-        while len(self._pending) > MAX_PENDING:
-            self._pending.popitem(last=False)
-
-    def _pool(self, group: dict[str, tuple[npt.NDArray[np.complex64], float]]) -> None:
-        x = np.stack([group[loc][0].astype(np.complex128) for loc in self._order])  # (axles, seg, lines)
-        speed = group[self._order[0]][1]
-        b = self._bins.get(int(speed // SPEED_BIN))
-        if b is None:
-            shape = (x.shape[0], x.shape[2])
-            b = self._bins[int(speed // SPEED_BIN)] = _Bin(np.zeros(shape, np.complex128), np.zeros(shape))
-        b.cross += np.sum(x * np.conj(x[0])[None], axis=1)
-        b.auto += np.sum(np.abs(x) ** 2, axis=1)
-        b.windows += 1
-        b.speed_sum += speed
+        self._pool.add(location, res)
 
     def evidence(self, wavelength: float, wavelength_sigma: float) -> PhaseEvidence | None:
         """The axle-box phases at the line f = v / wavelength, or None without enough data."""
-        if self._freqs is None or not (math.isfinite(wavelength) and wavelength > 0):
+        got = self._pool.at_line(wavelength)
+        if got is None or got.windows < MIN_WINDOWS:
             return None
-        n_axles = len(self._order)
-        cross = np.zeros(n_axles, np.complex128)
-        auto = np.zeros(n_axles)
-        windows = 0
-        for b in self._bins.values():
-            f = b.speed_sum / b.windows / wavelength
-            if not self._freqs[0] <= f <= self._freqs[-1]:  # the line is outside the band
-                continue
-            i = int(np.argmin(np.abs(self._freqs - f)))
-            cross += b.cross[:, i]
-            auto += b.auto[:, i]
-            windows += b.windows
-        if windows < MIN_WINDOWS:
-            return None
-        return self._judge(cross, auto, windows, wavelength=wavelength, wavelength_sigma=wavelength_sigma)
+        cross = got.matrix[:, 0]  # X_a conj(X_ref)
+        auto = np.real(np.diag(got.matrix))
+        return self._judge(cross, auto, got.windows, wavelength=wavelength, wavelength_sigma=wavelength_sigma)
 
     def _judge(
         self,
@@ -247,7 +189,7 @@ class AxlePhases:
         wavelength_sigma: float,
     ) -> PhaseEvidence | None:
         """Phases, their uncertainties and the Bayes factor of the pooled line (module docstring)."""
-        order, positions = self._order, self.positions
+        order, positions = self._pool.active, self.positions
         averages = max(1.0, windows * self.seconds_per_window / self.segment_s)
         k = 2.0 * math.pi / wavelength
         ref = order[0]

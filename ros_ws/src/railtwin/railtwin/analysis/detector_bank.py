@@ -13,6 +13,7 @@ from railtwin.analysis.config import BandConfig, DetectorConfig
 from railtwin.analysis.detectors import Context, FixedBandDetector, ModeLike, Profiles, WavelengthDetector
 from railtwin.analysis.findings import Candidate, Finding, FindingKind, FindingTracker
 from railtwin.analysis.lines import EvidenceStore, find_lines
+from railtwin.analysis.ods import DeflectionShapes
 from railtwin.analysis.resonance import ResonanceDetector
 from railtwin.analysis.rootcause import RootCause, rank_root_cause
 from railtwin.analysis.status import Status
@@ -80,12 +81,14 @@ class DetectorBank:
         *,
         profiles: Profiles | None = None,
         phases: AxlePhases | None = None,
+        shapes: DeflectionShapes | None = None,
     ) -> list[Finding]:
         """Run the detectors on one store; the findings that changed.
 
         ``profiles`` gives the run-long amplitude along a speed line per location (for the
         resonance detector); without it no resonance is looked for. ``phases`` are the pooled
-        axle-box phases of the source and band (wheel or track where the wavelength fits both).
+        axle-box phases of the source and band (wheel or track where the wavelength fits both),
+        ``shapes`` its pooled floor spectra (which car-body mode a resonance shows).
         """
         state = self._state.setdefault(source, _SourceState())
         n = store.total_written
@@ -115,6 +118,7 @@ class DetectorBank:
             cfg=cfg,
             profiles=profiles,
             phases=phases,
+            shapes=shapes,
         )
         proposals: list[Candidate] = []
         for det in self.detectors.values():

@@ -33,6 +33,7 @@ from railtwin.analysis.candidates import Match, WavelengthCandidate, match_line,
 from railtwin.analysis.config import DetectorConfig
 from railtwin.analysis.findings import Candidate, Finding, FindingKind
 from railtwin.analysis.lines import Line, column, labels, shared_fraction
+from railtwin.analysis.ods import DeflectionShapes
 from railtwin.units import mps_to_kmh
 
 #: Share of a line's records also in a confirmed line of the other kind above which the
@@ -89,6 +90,8 @@ class Context:
         live_fixed: Fixed lines that are not by-products of other lines.
         profiles: The run-long amplitude along a speed line per location, or None.
         phases: The pooled axle-box phases of the source and band, or None.
+        shapes: The pooled floor spectral matrices of the source and band (the operating
+            deflection shape of a resonance), or None.
     """
 
     source: str
@@ -105,6 +108,7 @@ class Context:
     live_fixed: list[Line] = field(default_factory=list)
     profiles: Profiles | None = None
     phases: AxlePhases | None = None
+    shapes: DeflectionShapes | None = None
 
     def options(
         self, line: Line, candidates: list[WavelengthCandidate], cfg: DetectorConfig
@@ -136,6 +140,7 @@ class Context:
         cfg: DetectorConfig,
         profiles: Profiles | None = None,
         phases: AxlePhases | None = None,
+        shapes: DeflectionShapes | None = None,
     ) -> Context:
         """A context with the line labels and the live lines worked out once."""
         n = records.shape[0]
@@ -152,6 +157,7 @@ class Context:
             fixed_labels=labels(fixed_lines, n),
             profiles=profiles,
             phases=phases,
+            shapes=shapes,
         )
         ctx.live_speed.extend(_live_speed_lines(ctx, cfg))
         ctx.live_fixed.extend(_live_fixed_lines(ctx, cfg))

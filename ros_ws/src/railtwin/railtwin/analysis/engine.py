@@ -29,6 +29,7 @@ from railtwin.analysis.detector_bank import DetectorBank
 from railtwin.analysis.detectors import LineProfile, ModeLike, Profiles
 from railtwin.analysis.findings import Finding
 from railtwin.analysis.lines import FIELDS, EvidenceStore
+from railtwin.analysis.ods import DeflectionShapes
 from railtwin.analysis.rootcause import RootCause
 from railtwin.analysis.runviews import RunViewStore
 from railtwin.analysis.speed import SpeedTrack, WindowSpeed
@@ -169,6 +170,10 @@ class Analyzer:
             (s, b.name): AxlePhases(self.axle_positions, b.update_s, b.segment_s)
             for s in SOURCES
             for b in self.config.bands
+        }
+        floor = [loc for loc in self.layout.locations if self._channel_places_by_loc[loc] == 'floor']
+        self._shapes: dict[tuple[str, str], DeflectionShapes] = {
+            (s, b.name): DeflectionShapes(floor) for s in SOURCES for b in self.config.bands
         }
         self._queue: list[_Queued] = []
         self._queued_samples = 0
@@ -365,6 +370,7 @@ class Analyzer:
         if source in self.config.detect_sources and steady:
             self._stores[(source, res.band.name)].add(self._records(res, location))
             self._phases[(source, res.band.name)].add(location, res)
+            self._shapes[(source, res.band.name)].add(location, res)
         self._views.add(source, location, res)
         self._comparison.add(source, location, res)
 
@@ -441,6 +447,7 @@ class Analyzer:
                             data_ns,
                             profiles=self._profiles(source, band.name),
                             phases=self._phases[(source, band.name)],
+                            shapes=self._shapes[(source, band.name)],
                         )
                     )
         comparison = self._comparison_rows(now, force=force_comparison)
@@ -499,6 +506,7 @@ class Analyzer:
             if key[0] == source:
                 store.clear()
                 self._phases[key].clear()
+                self._shapes[key].clear()
         self._views.drop_source(source)
         self._latest_ns.pop(source, None)
         self.bank.reset_source(source)

@@ -20,12 +20,20 @@ of low speeds is not lost when the record history rolls over. With rho = f / f_m
 
 The crossing speed is v* = lambda f_m with f_m the mode's undamped natural frequency
 (``frequency_hz``); the summary says so and gives the damped frequency where the mode has one.
+
+Which mode: a car-body mode whose predicted shape at the floor sensors (``Mode.at_sensors``) the
+floor's operating deflection shape at the line, over the near-resonance speeds, rules out
+(``ods``: MAC below 0.5) is not attributed: the peak goes to the nearest mode the shape does not
+rule out (in-phase floor: bounce, not pitch, even where pitch is the nearer frequency), and the
+summary names the mode ruled out. Without the floor's shape (fewer than two floor sensors, too
+few windows, no shape dominant) the nearest mode is taken, as before, and the summary says the
+shape was not checked.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -33,6 +41,7 @@ from railtwin.analysis.config import DetectorConfig
 from railtwin.analysis.detectors import Context, LineProfile, ModeLike, is_confirmed, support
 from railtwin.analysis.findings import Candidate, Finding
 from railtwin.analysis.lines import Line, column
+from railtwin.analysis.ods import DeflectionShape, Verdict
 from railtwin.units import mps_to_kmh
 
 #: (gain, two-sided, windows near, v_min near (m/s), v_max near (m/s), peak frequency (Hz),
@@ -69,34 +78,69 @@ class ResonanceDetector:
         """One candidate per (line, mode) crossing with amplification."""
         if ctx.profiles is None:
             return []
-        out: list[Candidate] = []
         now_s = ctx.now_ns / 1e9
-        for line in ctx.live_speed:
-            if not is_confirmed(line, self.cfg) or support(line, ctx.min_windows, self.cfg, now_s) <= 0:
+        return [
+            cand
+            for line in ctx.live_speed
+            if is_confirmed(line, self.cfg) and support(line, ctx.min_windows, self.cfg, now_s) > 0
+            for cand in self._line_candidates(ctx, line)
+        ]
+
+    def _line_candidates(self, ctx: Context, line: Line) -> list[Candidate]:
+        hits = self._hits(ctx, line)
+        shapes = {k: _shape_check(ctx, line, self.modes[k], found) for k, found in hits.items()}
+        claimed, ruled_out = self._claims(hits, {k: v[1] for k, v in shapes.items()})
+        out: list[Candidate] = []
+        for k, found in hits.items():
+            mine = [(loc, g) for loc, g in found if claimed.get((loc, g[6])) == k]
+            if not mine:
                 continue
-            profiles = {loc: ctx.profiles(loc, line.wavelength) for loc in line.locations}
-            hits: dict[int, list[tuple[int, _Gain]]] = {}  # mode index -> (location, gain)
-            claimed: dict[tuple[int, int], tuple[float, int]] = {}  # (loc, peak bin) -> (distance, mode)
-            for k, mode in enumerate(self.modes):
-                fm = float(mode.frequency_hz)
-                for loc, prof in profiles.items():
-                    trend = loc in self.trend_locations
-                    got = self._gain(prof, line, fm, trend) if prof is not None and fm > 0 else None
-                    if got is None or got[0] < self.cfg.resonance_gain:
-                        continue
-                    hits.setdefault(k, []).append((loc, got))
-                    dist = abs(got[5] / fm - 1.0)
-                    if (loc, got[6]) not in claimed or dist < claimed[(loc, got[6])][0]:
-                        claimed[(loc, got[6])] = (dist, k)
-            for k, found in hits.items():
-                mine = [(loc, g) for loc, g in found if claimed[(loc, g[6])][1] == k]
-                cand = self._crossing(ctx, line, self.modes[k], mine) if mine else None
-                if cand is not None:
-                    out.append(cand)
+            instead = sorted({j for loc, g in mine for j in ruled_out.get((loc, g[6]), [])})
+            shape = (*shapes[k], [(self.modes[j], shapes[j][2]) for j in instead])
+            cand = self._crossing(ctx, line, self.modes[k], mine, shape)
+            if cand is not None:
+                out.append(cand)
         return out
 
+    def _hits(self, ctx: Context, line: Line) -> dict[int, list[tuple[int, _Gain]]]:
+        """Mode index -> (location, gain) of every location whose profile peaks at that mode."""
+        assert ctx.profiles is not None
+        hits: dict[int, list[tuple[int, _Gain]]] = {}
+        for loc in line.locations:
+            prof = ctx.profiles(loc, line.wavelength)
+            if prof is None:
+                continue
+            for k, mode in enumerate(self.modes):
+                fm = float(mode.frequency_hz)
+                got = self._gain(prof, line, fm, loc in self.trend_locations) if fm > 0 else None
+                if got is not None and got[0] >= self.cfg.resonance_gain:
+                    hits.setdefault(k, []).append((loc, got))
+        return hits
+
+    def _claims(
+        self,
+        hits: dict[int, list[tuple[int, _Gain]]],
+        verdicts: Mapping[int, Verdict],
+    ) -> tuple[dict[tuple[int, int], int], dict[tuple[int, int], list[int]]]:
+        """Which mode each (location, peak bin) belongs to, and the modes the shape ruled out there.
+
+        A peak near two modes belongs to the closer one of those the floor's shape does not rule out.
+        """
+        best: dict[tuple[int, int], tuple[float, int]] = {}  # (loc, peak bin) -> (distance, mode)
+        ruled_out: dict[tuple[int, int], list[int]] = {}
+        for k, found in hits.items():
+            fm = float(self.modes[k].frequency_hz)
+            for loc, got in found:
+                if verdicts[k] == 'rules out':
+                    ruled_out.setdefault((loc, got[6]), []).append(k)
+                    continue
+                dist = abs(got[5] / fm - 1.0)
+                if (loc, got[6]) not in best or dist < best[(loc, got[6])][0]:
+                    best[(loc, got[6])] = (dist, k)
+        return {key: k for key, (_, k) in best.items()}, ruled_out
+
     def _crossing(
-        self, ctx: Context, line: Line, mode: ModeLike, hits: list[tuple[int, _Gain]]
+        self, ctx: Context, line: Line, mode: ModeLike, hits: list[tuple[int, _Gain]], shape: _ShapeNote
     ) -> Candidate | None:
         cfg = self.cfg
         fm = float(mode.frequency_hz)
@@ -125,7 +169,8 @@ class ResonanceDetector:
         summary = (
             f'resonance: the line f = v / {line.wavelength:.3f} m {verb} {mode.label} '
             f'({mode.kind}, undamped {fm:.2f} Hz{damped}) at {mps_to_kmh(v_star):.1f} km/h '
-            f'(undamped crossing) with gain {best_gain:.1f} on {len(channels)} channel(s)'
+            f'(undamped crossing) with gain {best_gain:.1f} on {len(channels)} channel(s); '
+            f'{_shape_clause(shape)}'
         )
         finding = Finding(
             kind='resonance',
@@ -191,6 +236,40 @@ class ResonanceDetector:
             float(freqs[peak]),
             peak,
         )
+
+
+#: (the floor's deflection shape or None, its verdict on the mode, the MAC or None, the modes it
+#: ruled out at the same peak with their MAC).
+_ShapeNote = tuple[DeflectionShape | None, Verdict, float | None, list[tuple[ModeLike, float | None]]]
+
+
+def _shape_check(
+    ctx: Context, line: Line, mode: ModeLike, hits: list[tuple[int, _Gain]]
+) -> tuple[DeflectionShape | None, Verdict, float | None]:
+    """The floor's deflection shape over the mode's near speeds, and what it says of a car-body mode."""
+    predicted: dict[str, float] = dict(getattr(mode, 'at_sensors', None) or {})
+    floor = {loc: v for loc, v in predicted.items() if loc.startswith('floor/')}
+    if ctx.shapes is None or not str(mode.kind).startswith('carbody') or len(floor) < 2:  # noqa: PLR2004
+        return None, 'not decisive', None
+    v_lo = min(g[3] for _, g in hits)
+    v_hi = max(g[4] for _, g in hits)
+    shape = ctx.shapes.at(line.wavelength, v_lo, v_hi)
+    if shape is None:
+        return None, 'not decisive', None
+    verdict, mac = shape.judge(floor)
+    return shape, verdict, mac
+
+
+def _shape_clause(note: _ShapeNote) -> str:
+    shape, verdict, mac, instead = note
+    if shape is None:
+        return 'floor deflection shape not checked'
+    said = f'floor deflection shape {shape.described} (MAC {mac:.2f}: {verdict})' if mac is not None else ''
+    said = said or f'floor deflection shape {shape.described} (no MAC)'
+    if instead:
+        others = ', '.join(f'{m.label} (MAC {v:.2f})' for m, v in instead if v is not None)
+        said += f'; it rules out {others}'
+    return said
 
 
 def _distinct_modes(modes: Sequence[ModeLike]) -> tuple[ModeLike, ...]:

@@ -15,7 +15,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
     p = sub.add_parser('modes', help='natural modes of a preset (frequency, damping ratio, kind)')
     add_preset_args(p)
-    p.add_argument('--shapes', action='store_true', help='include the mode shapes in the JSON output')
+    p.add_argument('--shapes', action='store_true', help='include the mode shapes in the JSON output (per DOF, and as the vertical sensors see them)')
     add_json_flag(p)
     p.set_defaults(func=run)
 
@@ -37,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
             }
             if args.shapes:
                 rec['shape'] = m.shape
+                rec['at_sensors'] = m.at_sensors  # vertical, per modelled sensor location
             records.append(rec)
         print_json({'preset': preset.name, 'rolling_radius_m': model.rolling_radius, 'modes': records})
         return 0

@@ -27,7 +27,7 @@ growing as omega^2), so a heavily damped twin peaks later than its crossing spee
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal, get_args
 
 import numpy as np
@@ -76,6 +76,9 @@ class Mode:
         kind: Classification (``ModeKind``).
         label: Description in words, with the bodies that move.
         shape: Real-normalised mode shape: DOF name -> amplitude (largest = 1).
+        at_sensors: That shape seen by the vertical sensors the model has outputs at: location
+            -> the output row applied to ``shape`` (what ``railtwin.analysis.ods`` compares the
+            measured deflection shape with); empty for a beam mode.
     """
 
     frequency_hz: float
@@ -84,6 +87,7 @@ class Mode:
     label: str
     shape: dict[str, float]
     damped_frequency_hz: float = 0.0
+    at_sensors: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,6 +197,9 @@ def _mode(model: Model, lam: complex, phi: ComplexArray) -> Mode:
     real = np.real(rotated)
     real = real / (np.max(np.abs(real)) or 1.0)
     shape = {d.name: round(float(v), 4) + 0.0 for d, v in zip(model.dofs, real, strict=True)}  # no -0.0
+    at_sensors = {
+        o.location: round(float(model.vector(o.point) @ real), 4) + 0.0 for o in model.outputs if o.axis == 'z'
+    }
     omega = abs(lam)
     zeta = -lam.real / omega if omega > 0 else 1.0
     return Mode(
@@ -202,6 +209,7 @@ def _mode(model: Model, lam: complex, phi: ComplexArray) -> Mode:
         label=_label(model, kind, shape),
         shape=shape,
         damped_frequency_hz=abs(float(lam.imag)) / (2.0 * math.pi),
+        at_sensors=at_sensors,
     )
 
 
