@@ -15,7 +15,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add the subcommand."""
     p = sub.add_parser('modes', help='natural modes of a preset (frequency, damping ratio, kind)')
     add_preset_args(p)
-    p.add_argument('--shapes', action='store_true', help='include the mode shapes in the JSON output (per DOF, and as the vertical sensors see them)')
+    p.add_argument(
+        '--shapes',
+        action='store_true',
+        help='include the mode shapes in the JSON output (per DOF, and as the vertical sensors see them)',
+    )
     add_json_flag(p)
     p.set_defaults(func=run)
 

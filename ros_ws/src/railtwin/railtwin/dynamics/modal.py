@@ -197,9 +197,8 @@ def _mode(model: Model, lam: complex, phi: ComplexArray) -> Mode:
     real = np.real(rotated)
     real = real / (np.max(np.abs(real)) or 1.0)
     shape = {d.name: round(float(v), 4) + 0.0 for d, v in zip(model.dofs, real, strict=True)}  # no -0.0
-    at_sensors = {
-        o.location: round(float(model.vector(o.point) @ real), 4) + 0.0 for o in model.outputs if o.axis == 'z'
-    }
+    vertical = [o for o in model.outputs if o.axis == 'z']
+    at_sensors = {o.location: round(float(model.vector(o.point) @ real), 4) + 0.0 for o in vertical}
     omega = abs(lam)
     zeta = -lam.real / omega if omega > 0 else 1.0
     return Mode(
