@@ -74,7 +74,9 @@ def test_mac_and_verdicts_by_hand() -> None:
     in_phase = _shape((1.0, 1.0, 1.0), (0.0, 0.0, 0.0))
     assert in_phase.mac(BOUNCE_AT) == pytest.approx(1.0)
     assert in_phase.mac(PITCH_AT) == pytest.approx(0.0, abs=1e-12)
-    assert in_phase.judge(BOUNCE_AT) == ('confirms', pytest.approx(1.0))
+    verdict, mac = in_phase.judge(BOUNCE_AT)
+    assert verdict == 'confirms'
+    assert mac == pytest.approx(1.0)
     assert in_phase.judge(PITCH_AT)[0] == 'rules out'
     # front 1, mid 0.5, rear 0 in phase: MAC with bounce (1 + 0.5)^2 / (3 x 1.25) = 0.6
     half = _shape((1.0, 0.5, 0.0), (0.0, 0.0, 0.0))
