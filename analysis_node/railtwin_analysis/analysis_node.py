@@ -25,6 +25,7 @@ from nav_msgs.msg import Odometry
 from railtwin.analysis.config import HIGH_BAND, LOW_BAND, AnalysisConfig, BandConfig
 from railtwin.analysis.engine import AnalysisOutput, Analyzer
 from railtwin.calibration.online import OnlineCalibrator
+from railtwin.calibration.worker import FitWorker
 from railtwin.dynamics import Mode, attributable_modes, axle_positions, load_preset, rolling_radius
 from railtwin.errors import RailtwinError
 from railtwin.layout import load_layout
@@ -218,10 +219,12 @@ class AnalysisNode(Node):
         self._comparison_pub = self.create_publisher(Comparison, COMPARISON_TOPIC, LATCHED_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self._online: OnlineCalibrator | None = None
+        self._fits: FitWorker | None = None
         if p['calibrate'] and p['preset']:
             prior = load_preset(p['preset'], [s for s in p['set'] if s])
             self._online = OnlineCalibrator(prior, every_s=float(p['calibrate_every']))
             self._calibration_pub = self.create_publisher(String, CALIBRATION_TOPIC, LATCHED_QOS)
+            self._fits = FitWorker()  # the fits take seconds: never in this node's callbacks
         self.rejected = 0
         self._notes_logged = 0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -279,16 +282,31 @@ class AnalysisNode(Node):
         return callback
 
     def _calibrate(self) -> None:
-        """One online round when due: the settled values, latched (sim_node may adopt them)."""
-        if self._online is None:
+        """Online calibration: publish a finished round (latched), start the next when due.
+
+        The fit runs in the worker process; a round due while the worker is busy waits and
+        then takes in everything that arrived meanwhile.
+        """
+        if self._online is None or self._fits is None:
             return
-        got = self._online.update()
-        if got is None:
-            return
-        self._calibration_pub.publish(String(data=json.dumps(got.as_dict())))
-        self.get_logger().info(
-            f'calibration after {got.seconds:.0f} s: settled {", ".join(got.settled) or "nothing yet"}'
-        )
+        try:
+            done = self._fits.take()
+        except RailtwinError as err:
+            self.get_logger().warning(str(err), throttle_duration_sec=30.0)
+            done = None
+        got = self._online.conclude(*done) if done is not None else None
+        if got is not None:
+            self._calibration_pub.publish(String(data=json.dumps(got.as_dict())))
+            self.get_logger().info(
+                f'calibration after {got.seconds:.0f} s: settled {", ".join(got.settled) or "nothing yet"}'
+            )
+        if not self._fits.busy and (job := self._online.due()) is not None:
+            self._fits.submit(job)
+
+    def close(self) -> None:
+        """End the calibration worker (a round being fitted is abandoned)."""
+        if self._fits is not None:
+            self._fits.close()
 
     def _poll(self) -> None:
         now = self.get_clock().now()

@@ -6,7 +6,10 @@ interleaving), :class:`OnlineCalibrator` keeps the same 0.2 s demodulation windo
 channel and order) and, every ``every_s`` seconds of new signal, repeats the radius search and
 the fit on everything so far. A value is *settled* when two consecutive fits agree within
 ``settle`` (relative) and both identify it. A node publishes :meth:`OnlineCalibrator.update`'s
-record (latched) and a twin adopts its ``changes`` at its next block.
+record (latched) and a twin adopts its ``changes`` at its next block. The fit itself is a pure
+function of the round's inputs (:meth:`OnlineCalibrator.due`, :func:`fit_round`,
+:meth:`OnlineCalibrator.conclude`), so that a node can run it in a worker process and keep
+analysing meanwhile.
 
 Blocks whose samples the odometry does not cover yet wait (at most ``MAX_WAITING`` blocks per
 location; older ones are dropped and counted).
@@ -21,12 +24,13 @@ import numpy as np
 
 from railtwin.blocks import AccelBlock
 from railtwin.calibration.calibrate import calibrated_preset
-from railtwin.calibration.fit import fit
+from railtwin.calibration.fit import FitResult, fit
 from railtwin.calibration.ordertrack import (
     MAX_SPEED_CHANGE,
     MIN_SPEED,
     WINDOW_S,
     OrderTrack,
+    RadiusEstimate,
     identify_radius,
     speed_bins,
 )
@@ -173,20 +177,26 @@ class OnlineCalibrator:
         full = counts.min(axis=1) >= 0.9 * per if channels else np.zeros(n_win, bool)
         return track.select(full & steady & (np.abs(speed) >= MIN_SPEED))
 
-    def update(self) -> Identified | None:
-        """A new round when ``every_s`` of new signal arrived and the fit is possible, else None."""
+    def due(self) -> Round | None:
+        """The inputs of a new round when ``every_s`` of new signal arrived, else None.
+
+        The round is counted as started: the next is due ``every_s`` later, whether or not its
+        fit (:func:`fit_round`, which may run in another process) succeeds.
+        """
         if self._newest_s - self._last_fit_s < self.every_s or not self._sums:
             return None
         self._last_fit_s = self._newest_s
         track = self._track()
         if track.time.size < 2 * round(self.every_s / WINDOW_S) // 2:
             return None
-        try:
-            radius = identify_radius(track)
-            bins = speed_bins(track.with_radius(radius.radius))
-            result = fit(self.preset, bins, radius.radius)
-        except RailtwinError:
-            return None  # too little yet (one speed, no mode crossed): wait for more
+        stamp = (self._t0 or 0) + round(self._newest_s * 1e9)
+        return Round(self.preset, track, stamp)
+
+    def conclude(self, job: Round, fitted: RoundFit | None) -> Identified | None:
+        """The round's record from its fit: what settled against the previous round."""
+        if fitted is None:
+            return None
+        radius, result = fitted
         values = {e.key: (float(e.value), float(e.sigma)) for e in result.estimates if e.identified}
         values['effective_rolling_radius'] = (radius.radius, radius.sigma)
         settled = tuple(
@@ -202,6 +212,39 @@ class OnlineCalibrator:
                 changes['wheel.radius'] = full.value('wheel.radius')
             elif full.has(key) and not key.startswith('excitation.'):
                 changes[key] = full.value(key)
-        stamp = (self._t0 or 0) + round(self._newest_s * 1e9)
-        seconds = float(track.time.size * WINDOW_S)
-        return Identified(stamp, seconds, changes, values, settled, radius.radius)
+        seconds = float(job.track.time.size * WINDOW_S)
+        return Identified(job.stamp_ns, seconds, changes, values, settled, radius.radius)
+
+    def update(self) -> Identified | None:
+        """A new round when due and the fit is possible, else None (the fit in this process)."""
+        job = self.due()
+        return None if job is None else self.conclude(job, fit_round(job))
+
+
+@dataclass(frozen=True)
+class Round:
+    """What one round's fit needs (picklable: a node fits it in a worker process).
+
+    Attributes:
+        preset: The twin's preset before calibration.
+        track: The order track so far (steady, full windows).
+        stamp_ns: Time of the newest sample used.
+    """
+
+    preset: Preset
+    track: OrderTrack
+    stamp_ns: int
+
+
+#: The radius search and the fit of one round.
+RoundFit = tuple[RadiusEstimate, FitResult]
+
+
+def fit_round(job: Round) -> RoundFit | None:
+    """The radius search and the fit of one round; None when the data cannot support them yet."""
+    try:
+        radius = identify_radius(job.track)
+        bins = speed_bins(job.track.with_radius(radius.radius))
+        return radius, fit(job.preset, bins, radius.radius)
+    except RailtwinError:
+        return None  # too little yet (one speed, no mode crossed): wait for more

@@ -6,10 +6,12 @@ output to a bag; ``run_status`` prints one status line per second. All are real 
 under the supervisor, in their own domain with loopback-only discovery. When the replay ends the
 others are stopped, the findings active at the end are printed, and the offline analysis of the
 recording against the twin's bag writes the report (plots and index.html) and the comparison.
-At the end ``railtwin calibrate`` fits the twin to the recording and ``railtwin mitigate`` ranks
-the fixes on the calibrated twin along the recorded speeds. (Live calibration during the replay,
-analysis_node ``calibrate`` with sim_node ``adopt_calibration``, is not switched on here: its fits
-run in analysis_node's poll callback and at 5x they starve the analysis.)
+While the run plays, analysis_node calibrates the twin from the measured stream (``calibrate``:
+its fits run in a worker process beside the node) and sim_node adopts the settled values at its
+next block (``adopt_calibration``), so the status line's twin/measured amplitude moves as the twin
+converges and the findings at the end are the calibrated twin's (``--no-live-calibration``: the
+preset as it is). At the end ``railtwin calibrate`` fits the twin to the whole recording and
+``railtwin mitigate`` ranks the fixes on that calibrated twin along the recorded speeds.
 """
 
 from __future__ import annotations
@@ -52,6 +54,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument('--out', type=Path, default=Path('out') / 'demo', help='output folder (default out/demo)')
     p.add_argument('--domain-id', type=int, default=42, help='ROS_DOMAIN_ID of the demo (default 42)')
     p.add_argument('--verbose', action='store_true', help='show every node log line, not only the status')
+    p.add_argument(
+        '--no-live-calibration',
+        dest='live_calibration',
+        action='store_false',
+        help='run the twin with the preset as it is (default: calibrate it while the run plays)',
+    )
     p.add_argument(
         '--view',
         action='store_true',
@@ -108,7 +116,14 @@ RECORDED_ANALYSIS = (DETECTION_TOPIC, COMPARISON_TOPIC, DIAGNOSTICS_TOPIC)
 
 
 def run_config(
-    bag: Path, twin_bag: Path, preset: str, rate: float, domain_id: int, *, view: bool = False
+    bag: Path,
+    twin_bag: Path,
+    preset: str,
+    rate: float,
+    domain_id: int,
+    *,
+    view: bool = False,
+    live_calibration: bool = True,
 ) -> RunConfig:
     """The nodes of the demo, with the packages' own parameter files."""
     sim_params = find_share('railtwin_sim', 'config/sim_node.yaml')
@@ -119,7 +134,7 @@ def run_config(
             NodeSpec(
                 'railtwin_analysis',
                 'analysis_node',
-                params={'preset': preset},
+                params={'preset': preset, 'calibrate': live_calibration},
                 param_files=(analysis_params,),
             ),
         ),
@@ -130,7 +145,7 @@ def run_config(
                 'sim_node',
                 # The twin waits for analysis_node and the recorder on every stream before it
                 # follows the odometry, so the twin's bag and analysis hold its first block.
-                params={'preset': preset, 'min_subscribers': 2},
+                params={'preset': preset, 'min_subscribers': 2, 'adopt_calibration': live_calibration},
                 param_files=(sim_params,),
             ),
         ),
@@ -216,7 +231,15 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.view:
         print('live view: http://127.0.0.1:8642/ (Foxglove: ws://127.0.0.1:8765)', flush=True)
-    config = run_config(bag, twin_bag, args.preset, args.rate, args.domain_id, view=args.view)
+    config = run_config(
+        bag,
+        twin_bag,
+        args.preset,
+        args.rate,
+        args.domain_id,
+        view=args.view,
+        live_calibration=args.live_calibration,
+    )
     reason = Supervisor(config, sink=sink).run()
     (out / 'nodes.log').write_text('\n'.join(sink.lines) + '\n', encoding='utf-8')
     if reason != 'finished':
