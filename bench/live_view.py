@@ -10,8 +10,10 @@ wall time after a warm-up:
   snapshot holds, in record seconds and in wall seconds (divided by the rate); median and 95th
   percentile. It includes the analysis poll (0.25 s of wall time) and the band's 1 s update, and
   this process's own delay in reading ``/clock``;
-- ``page_tick_ms``: the page's own update in a headless Chromium (fetch of the snapshot and the
-  redraw of every plot, ``performance.now()`` around it), median and 95th percentile, and
+- ``page_tick_ms``: the page's own update in a headless Chromium, 1400 x 900 px at the top of
+  the page (fetch of the snapshot and the redraw of the plots whose data changed and that are in
+  view or have waited 5 s out of view, ``performance.now()`` around it), median and 95th
+  percentile; ``page_plots_drawn`` how many plots each update redrew (median), and
   ``page_fetch_ms`` its fetch and JSON parse alone (the node's HTTP answer: live_view's Python
   shares its interpreter with the ROS callbacks); the page polls every 500 ms and skips a poll
   while a draw is still running;
@@ -204,6 +206,7 @@ def _trial(rate: float, *, live: bool) -> dict[str, Any]:
     lags: list[float] = []
     ticks: list[float] = []
     fetches: list[float] = []
+    drawn: list[float] = []
     with leased_domain() as domain:
         procs = _nodes(ros_env(domain), rate, http_port, live=live)
         clock = _Clock(domain)
@@ -224,6 +227,7 @@ def _trial(rate: float, *, live: bool) -> dict[str, Any]:
                         if (tick := page.tick_ms()) is not None:
                             ticks.append(tick[0])
                             fetches.append(tick[1])
+                            drawn.append(tick[2])
             finally:
                 c1, w1, n1 = _cpu(watched), time.monotonic(), clock.traces
                 if page is not None:
@@ -243,6 +247,7 @@ def _trial(rate: float, *, live: bool) -> dict[str, Any]:
         out['page_lag_wall_s'] = _quantiles([v / rate for v in lags])
         out['page_tick_ms'] = _quantiles(ticks, 1)
         out['page_fetch_ms'] = _quantiles(fetches, 1)
+        out['page_plots_drawn'] = _quantiles(drawn, 1)
         out['trace_completeness'] = round((n1 - n0) / (TRACE_HZ * rate * wall), 3)
     return out
 
@@ -270,16 +275,17 @@ class _Browser:
         self._page.goto(url, timeout=120_000)
         self._last: str | None = None
 
-    def tick_ms(self) -> tuple[float, float] | None:
-        """The page's last update and its fetch alone (ms), when they changed since the last call."""
+    def tick_ms(self) -> tuple[float, float, int] | None:
+        """The page's last update, its fetch alone (ms) and the plots it redrew, once per update."""
         value = self._page.evaluate(
-            "(d => d.tickMs ? d.tickMs + ' ' + d.fetchMs : null)(document.body.dataset)"
+            "(d => d.tickMs ? [d.tickMs, d.fetchMs, d.drawn, d.updates].join(' ') : null)"
+            '(document.body.dataset)'
         )
         if value is None or value == self._last:
             return None
         self._last = value
-        tick, fetch = value.split()
-        return float(tick), float(fetch)
+        tick, fetch, drawn, _ = value.split()
+        return float(tick), float(fetch), int(drawn)
 
     def close(self) -> None:
         self._ctx.close()

@@ -179,7 +179,9 @@ def _live_view(v: dict[str, Any]) -> list[str]:
     if v.get('status') != 'ok':
         return []
     parts = [
-        f'{t["rate"]:g}x: redraw {t["page_tick_ms"]["median"]} ms, `/state.json` {t["page_fetch_ms"]["median"]} ms, '
+        f'{t["rate"]:g}x: redraw {t["page_tick_ms"]["median"]} ms'
+        + (f' ({t["page_plots_drawn"]["median"]:g} plots)' if 'page_plots_drawn' in t else '')
+        + f', `/state.json` {t["page_fetch_ms"]["median"]} ms, '
         f'page behind the clock {t["page_lag_record_s"]["median"]} s of record, traces '
         f'{100 * t["trace_completeness"]:.0f} % of 50 Hz'
         for t in v['trials']

@@ -264,8 +264,8 @@ def _shape_clause(note: _ShapeNote) -> str:
     shape, verdict, mac, instead = note
     if shape is None:
         return 'floor deflection shape not checked'
-    said = f'floor deflection shape {shape.described} (MAC {mac:.2f}: {verdict})' if mac is not None else ''
-    said = said or f'floor deflection shape {shape.described} (no MAC)'
+    described = f'floor deflection shape {shape.described}'
+    said = f'{described} (MAC {mac:.2f}: {verdict})' if mac is not None else f'{described} (no MAC)'
     if instead:
         others = ', '.join(f'{m.label} (MAC {v:.2f})' for m, v in instead if v is not None)
         said += f'; it rules out {others}'
