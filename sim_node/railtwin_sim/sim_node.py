@@ -143,6 +143,8 @@ class SimNode(Node):
             layout=layout,
             sample_rate=p['sample_rate'],
             seed=p['seed'],
+            # Calibration identifies the out-of-roundness per axle: hold it in that form.
+            per_axle=bool(p['adopt_calibration']),
         )
         self._declare_model_parameters()
         self.add_on_set_parameters_callback(self._on_set)

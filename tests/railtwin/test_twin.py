@@ -53,6 +53,31 @@ def test_a_what_if_applies_at_the_next_block_without_a_gap() -> None:
     assert not np.allclose(a[45]['floor/mid'].samples, b[45]['floor/mid'].samples)
 
 
+def test_the_out_of_roundness_held_per_axle_is_the_same_excitation_and_takes_per_axle_changes() -> None:
+    layout = load_layout()
+    whole, per_axle = (
+        Twin('suspended_monorail', layout=layout),
+        Twin('suspended_monorail', layout=layout, per_axle=True),
+    )
+    keys = {p.key for p in per_axle.parameters} - {p.key for p in whole.parameters}
+    assert keys == {
+        f'excitation.oor.bogie{b}_axle{a}.{part}'
+        for b in (1, 2)
+        for a in (1, 2)
+        for part in ('amplitude', 'phase')
+    }
+    clocks = [BlockClock(2000.0, 200), BlockClock(2000.0, 200)]
+    for c in clocks:
+        c.start(0)
+    a = _run(whole, clocks[0], 3.0)
+    b = _run(per_axle, clocks[1], 2.0)
+    np.testing.assert_allclose(b[-1]['floor/mid'].samples, a[19]['floor/mid'].samples, rtol=1e-9, atol=1e-12)
+    # One axle's wheel renewed (what a calibration adopts per axle): the response changes.
+    per_axle.apply({'excitation.oor.bogie1_axle1.amplitude': 0.0})
+    b += _run(per_axle, clocks[1], 3.0)
+    assert not np.allclose(a[-1]['floor/mid'].samples, b[-1]['floor/mid'].samples)
+
+
 def test_a_bad_what_if_is_refused_and_changes_nothing() -> None:
     twin = Twin('suspended_monorail', layout=load_layout())
     with pytest.raises(PresetError, match=r'secondary\.stiffness'):

@@ -46,6 +46,15 @@ def test_identified_values_settle_as_the_run_plays(tmp_path: Path) -> None:
     assert 'secondary.stiffness' in last.settled
     assert last.changes['secondary.stiffness'] == pytest.approx(k)
     assert last.radius == pytest.approx(truth.radius, rel=1e-3)
+    # a settled out-of-roundness: each axle's amplitude with the phase fitted with it, in the keys
+    # a twin holding it per axle adopts (Twin(per_axle=True))
+    for axle, planted in zip(
+        ('bogie1_axle1', 'bogie1_axle2', 'bogie2_axle1', 'bogie2_axle2'), truth.eccentricity, strict=True
+    ):
+        if f'excitation.oor.{axle}.amplitude' in last.settled:
+            assert last.changes[f'excitation.oor.{axle}.amplitude'] == pytest.approx(planted, rel=0.1)
+            assert f'excitation.oor.{axle}.phase' in last.changes
+    assert any(k.startswith('excitation.oor.') for k in last.changes)
     # early rounds (one or two plateaus, no mode crossed yet) change nothing
     assert not rounds[0].changes
     assert set(last.as_dict()) >= {'changes', 'values', 'settled'}

@@ -31,6 +31,7 @@ from railtwin.dynamics import (
     load_preset,
 )
 from railtwin.dynamics.coupled import StreamSimulator, simulator_for, validate
+from railtwin.dynamics.scenarios import per_axle_oor
 from railtwin.dynamics.speed import SpeedProfile
 from railtwin.dynamics.vehicles import NONLINEAR_MODELS
 from railtwin.errors import RailtwinError
@@ -67,6 +68,8 @@ class Twin:
         layout: The sensor layout of the output blocks.
         sample_rate: Output sampling rate (Hz).
         seed: Seed of the random parts (irregularity phases, sensor noise).
+        per_axle: Give the out-of-roundness per axle (the same excitation; a calibration's
+            per-axle values can then be applied as changes: ``dynamics.scenarios.per_axle_oor``).
 
     Raises:
         PresetError: Unknown preset, unknown key or impossible value (named).
@@ -80,8 +83,9 @@ class Twin:
         layout: Layout,
         sample_rate: float = 2000.0,
         seed: int = 0,
+        per_axle: bool = False,
     ) -> None:
-        self._base = load_preset(preset)
+        self._base = per_axle_oor(load_preset(preset)) if per_axle else load_preset(preset)
         self.preset = self._base.with_overrides(overrides)
         self.layout = layout
         self.sample_rate = sample_rate

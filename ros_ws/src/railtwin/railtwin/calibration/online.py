@@ -35,6 +35,7 @@ from railtwin.calibration.ordertrack import (
     speed_bins,
 )
 from railtwin.dynamics.params import Preset, Value
+from railtwin.dynamics.scenarios import axle_names
 from railtwin.dynamics.vehicles import build_model
 from railtwin.errors import RailtwinError
 
@@ -210,6 +211,8 @@ class OnlineCalibrator:
         for key in settled:
             if key == 'effective_rolling_radius':
                 changes['wheel.radius'] = full.value('wheel.radius')
+            elif key.startswith(OOR) and key.endswith('.amplitude'):  # one group's out-of-roundness
+                changes.update(_per_axle(full, key.removeprefix(OOR).removesuffix('.amplitude')))
             elif full.has(key) and not key.startswith('excitation.'):
                 changes[key] = full.value(key)
         seconds = float(job.track.time.size * WINDOW_S)
@@ -219,6 +222,27 @@ class OnlineCalibrator:
         """A new round when due and the fit is possible, else None (the fit in this process)."""
         job = self.due()
         return None if job is None else self.conclude(job, fit_round(job))
+
+
+#: Prefix of the out-of-roundness keys.
+OOR = 'excitation.oor.'
+
+
+def _per_axle(full: Preset, group: str) -> dict[str, Value]:
+    """The calibrated preset's per-axle out-of-roundness of the axles in a fit group.
+
+    A group is ``all``, a bogie (``bogie1``) or one axle (``bogie1_axle2``); its settled amplitude
+    goes to each of its axles with the phase fitted with it (a twin holding its out-of-roundness
+    per axle, ``Twin(per_axle=True)``, adopts these as changes).
+    """
+    out: dict[str, Value] = {}
+    for axle in axle_names(8):
+        if group in {'all', axle, axle.split('_')[0]}:
+            for part in ('amplitude', 'phase'):
+                key = f'{OOR}{axle}.{part}'
+                if full.has(key):
+                    out[key] = full.value(key)
+    return out
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,8 @@ are left out.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from railtwin.dynamics.beam import BeamDeflection
 from railtwin.dynamics.excitation import (
     Component,
@@ -19,7 +21,7 @@ from railtwin.dynamics.excitation import (
     WheelOutOfRoundness,
 )
 from railtwin.dynamics.irregularity import realise
-from railtwin.dynamics.params import Preset
+from railtwin.dynamics.params import Param, Preset
 
 
 def default_excitation(preset: Preset, *, seed: int | None = 0) -> Excitation:
@@ -70,6 +72,31 @@ WHEELS_PER_AXLE = 2
 def axle_names(n_contacts: int) -> list[str]:
     """Axle names ``bogie<j>_axle<k>`` of the contacts' axle positions, in contact order."""
     return [f'bogie{a // 2 + 1}_axle{a % 2 + 1}' for a in range(n_contacts // WHEELS_PER_AXLE)]
+
+
+def per_axle_oor(preset: Preset) -> Preset:
+    """The preset with its out-of-roundness given per axle, each with the preset's own values.
+
+    The same excitation (every axle's wheels get ``excitation.oor.amplitude`` and ``.phase``), in
+    the form a calibration identifies it (``excitation.oor.<axle>.amplitude|phase``, as
+    ``railtwin calibrate`` writes them), so that a twin can adopt identified per-axle values as
+    parameter changes while it runs. Per-axle values the preset already has are kept.
+    """
+    if not preset.has('excitation.oor.amplitude'):
+        return preset
+    params = dict(preset.params)
+    for name in axle_names(8):
+        for part, unit, check in (('amplitude', 'm', 'nonnegative'), ('phase', 'rad', 'any')):
+            key = f'excitation.oor.{name}.{part}'
+            if key not in params:
+                params[key] = Param(
+                    key=key,
+                    value=preset.value(f'excitation.oor.{part}'),
+                    unit=unit,
+                    source=f'excitation.oor.{part} of the preset, per axle (calibration adopts it per axle)',
+                    check=check,  # type: ignore[arg-type]
+                )
+    return replace(preset, params=params)
 
 
 def _oor_parts(preset: Preset) -> list[tuple[Component, str]]:
