@@ -123,10 +123,13 @@ def test_twin_follows_a_replay_in_lock_step_on_the_recorded_timeline(ros: RosRun
     # Same timeline, sample-aligned: every twin stamp is a recorded sample time.
     assert all((b.stamp_ns - t0) % 500_000 == 0 for b in twin)
     assert twin[0].stamp_ns == m_odom[0].stamp_ns
-    # Contiguous and covering the replayed span to within one block.
+    # Contiguous and covering the replayed span to within two blocks.
     assert [b.first_sample_index for b in twin] == list(range(0, 200 * len(twin), 200))
     t_end = twin[-1].stamp_ns + round(twin[-1].n_samples * NS_PER_S / 2000)
-    assert abs(m_end - t_end) <= 2 * 100_000_000  # two blocks
+    # Two blocks on the twin's grid, which starts at the first odometry stamp: the recorded span's
+    # end lies between two of its points (CI: 200.5 ms short, 0.5 ms of it the grids' offset).
+    offgrid = (m_end - m_odom[0].stamp_ns) % 100_000_000
+    assert -2 * 100_000_000 <= m_end - t_end <= 2 * 100_000_000 + offgrid  # two blocks either way
     # The twin runs the recorded speed history.
     m_t = np.array([o.stamp_ns for o in m_odom], dtype=np.float64)
     m_v = np.array([o.speed for o in m_odom])
