@@ -73,20 +73,29 @@ def _wait_http(url: str) -> None:
             time.sleep(0.2)  # polling for the server to come up, not a timing assumption
 
 
+async def _recv(ws: Any, waiting_for: str) -> str | bytes:
+    """The next frame; a timeout names what the client was waiting for."""
+    try:
+        frame: str | bytes = await asyncio.wait_for(ws.recv(), TIMEOUT_S)
+    except TimeoutError:
+        pytest.fail(f'Foxglove client: no {waiting_for} within {TIMEOUT_S:g} s')
+    return frame
+
+
 async def _foxglove(port: int, topic: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """(serverInfo, first message payload of ``topic``) from a subscribing client."""
     async with websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1']) as ws:  # type: ignore[list-item]
-        info = json.loads(await asyncio.wait_for(ws.recv(), TIMEOUT_S))
+        info = json.loads(await _recv(ws, 'serverInfo'))
         channel = None
         while channel is None:
-            frame = await asyncio.wait_for(ws.recv(), TIMEOUT_S)
+            frame = await _recv(ws, f'advertise of {topic}')
             if isinstance(frame, str):
                 msg = json.loads(frame)
                 if msg.get('op') == 'advertise':
                     channel = next((c['id'] for c in msg['channels'] if c['topic'] == topic), None)
         await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [{'id': 7, 'channelId': channel}]}))
         while True:
-            frame = await asyncio.wait_for(ws.recv(), TIMEOUT_S)
+            frame = await _recv(ws, f'message on {topic} after subscribing')
             if isinstance(frame, bytes) and frame[0] == 1:  # message data
                 sub_id, _log_time = struct.unpack_from('<IQ', frame, 1)
                 assert sub_id == 7
@@ -155,12 +164,12 @@ def test_live_page_and_foxglove_during_a_replay(ros: RosRun, client: Node) -> No
 async def _parameters(port: int) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     """(serverInfo, parameters after setting watch_channel to 31, after trying to set port)."""
     async with websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1']) as ws:  # type: ignore[list-item]
-        info = json.loads(await asyncio.wait_for(ws.recv(), TIMEOUT_S))
+        info = json.loads(await _recv(ws, 'serverInfo'))
 
         async def answer(request: dict[str, object]) -> dict[str, object]:
             await ws.send(json.dumps(request))
             while True:
-                frame = await asyncio.wait_for(ws.recv(), TIMEOUT_S)
+                frame = await _recv(ws, f'answer to setParameters {request["id"]}')
                 if isinstance(frame, str) and (msg := json.loads(frame)).get('id') == request['id']:
                     return {p['name']: p.get('value') for p in msg['parameters']}
 
