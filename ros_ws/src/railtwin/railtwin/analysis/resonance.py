@@ -37,7 +37,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from railtwin.analysis.config import DetectorConfig
+from railtwin.analysis.config import DetectorConfig, place_of
 from railtwin.analysis.detectors import Context, LineProfile, ModeLike, is_confirmed, support
 from railtwin.analysis.findings import Candidate, Finding
 from railtwin.analysis.lines import Line, column
@@ -248,7 +248,7 @@ def _shape_check(
 ) -> tuple[DeflectionShape | None, Verdict, float | None]:
     """The floor's deflection shape over the mode's near speeds, and what it says of a car-body mode."""
     predicted: dict[str, float] = dict(getattr(mode, 'at_sensors', None) or {})
-    floor = {loc: v for loc, v in predicted.items() if loc.startswith('floor/')}
+    floor = {loc: v for loc, v in predicted.items() if place_of(loc) == 'floor'}  # as the engine pools them
     if ctx.shapes is None or not str(mode.kind).startswith('carbody') or len(floor) < 2:  # noqa: PLR2004
         return None, 'not decisive', None
     v_lo = min(g[3] for _, g in hits)
