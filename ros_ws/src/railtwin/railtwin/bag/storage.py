@@ -15,9 +15,12 @@ rosbag2 and rosbags:
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 from typing import BinaryIO, Protocol
 
+from mcap.data_stream import RecordBuilder
+from mcap.records import ChunkIndex
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 from rosbags.interfaces import Connection
@@ -117,6 +120,68 @@ class Schema:
         return self.message_encoding == MESSAGE_ENCODING and self.encoding == SCHEMA_ENCODING
 
 
+class PackedChunkIndexes:
+    """The chunk indexes of an MCAP file being written, each held as its serialized record.
+
+    An MCAP summary lists every chunk, so a writer holds one index per chunk until the
+    footer. The ``mcap`` writer holds them as ``ChunkIndex`` objects with a dict of message
+    index offsets: about 4 kB per chunk with 45 channels, 14.7 MB for an hour of the
+    recorder's one-second chunks, which was the recorder's memory growth in the one-hour
+    soak. The record those objects become in the summary is 10 bytes per channel and about 80
+    more, about 0.5 kB, so this holds the records instead and the summary is written from
+    them unchanged (a test compares the files byte for byte).
+
+    It takes the place of the writer's list: ``append`` is all the writer does with it while
+    writing, and ``finish`` iterates it and calls ``write(builder)`` on each item.
+    """
+
+    def __init__(self) -> None:
+        self._records = bytearray()
+        self._count = 0
+
+    def append(self, index: ChunkIndex) -> None:
+        """Keep one chunk's index record."""
+        builder = RecordBuilder()
+        index.write(builder)
+        self._records += builder.end()  # type: ignore[no-untyped-call]  # mcap is untyped here
+        self._count += 1
+
+    def __len__(self) -> int:
+        """Chunks indexed."""
+        return self._count
+
+    def __iter__(self) -> Iterator[PackedChunkIndexes]:
+        """What the writer writes in turn: one item here, which writes every record."""
+        if self._count:
+            yield self
+
+    def write(self, builder: RecordBuilder) -> None:
+        """Append every chunk index record, in chunk order, to the summary being built."""
+        builder.write(self._records)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held for the records."""
+        return len(self._records)
+
+
+#: Where ``mcap.writer.Writer`` (1.x) keeps its chunk indexes (a name-mangled private list).
+_WRITER_CHUNK_INDEXES = '_Writer__chunk_indices'
+
+
+def pack_chunk_indexes(writer: McapWriter) -> bool:
+    """Make ``writer`` hold its chunk indexes packed; False (and left as it is) if it cannot.
+
+    Only a fresh writer is changed, and only if its private list is where version 1.x keeps
+    it: another version of ``mcap`` writes a correct file with the memory it needs.
+    """
+    held = getattr(writer, _WRITER_CHUNK_INDEXES, None)
+    if not isinstance(held, list) or held:
+        return False
+    setattr(writer, _WRITER_CHUNK_INDEXES, PackedChunkIndexes())
+    return True
+
+
 class McapStorage:
     """One MCAP file written with the ``mcap`` package (chunk and data CRCs on)."""
 
@@ -134,6 +199,7 @@ class McapStorage:
             enable_crcs=True,
             enable_data_crcs=True,
         )
+        pack_chunk_indexes(self._mcap)
         self._mcap.start(profile=PROFILE, library=f'railtwin-{__version__}')
         self._file.flush()
         self._schemas: dict[tuple[str, str, bytes], int] = {}
