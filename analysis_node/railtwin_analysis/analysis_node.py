@@ -7,6 +7,8 @@ band; decimated for viewers unless ``full_spectra``) and, with ``split_spectra``
 per channel and band (``/analysis/<source>/<location>/<axis>/<band>/spectrum``, advertised at
 start for every channel a band covers, published only while someone subscribes to it),
 ``/analysis/detections`` (latched: late joiners see the active findings),
+``/analysis/impulses`` (one message per blow at a bogie or axle box, the last 100 kept for
+late joiners),
 ``/analysis/comparison``, and ``/diagnostics`` with one status per sensor location and per
 detector (OK/WARN/ERROR/STALE; STALE when a stream stops) plus the ranked root cause.
 
@@ -19,11 +21,15 @@ from __future__ import annotations
 import json
 import sys
 from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from railtwin.analysis.config import HIGH_BAND, LOW_BAND, AnalysisConfig, BandConfig
+from railtwin.analysis.curving import CurvePass
 from railtwin.analysis.engine import AnalysisOutput, Analyzer
+from railtwin.analysis.results import SPERLING_UNPLEASANT
 from railtwin.calibration.online import OnlineCalibrator
 from railtwin.calibration.worker import FitWorker
 from railtwin.dynamics import Mode, attributable_modes, axle_positions, load_preset, rolling_radius
@@ -34,6 +40,7 @@ from railtwin.topics import (
     COMPARISON_TOPIC,
     DETECTION_TOPIC,
     DIAGNOSTICS_TOPIC,
+    IMPULSE_TOPIC,
     SOURCES,
     SPECTRUM_TOPIC,
     accel_topic,
@@ -41,20 +48,25 @@ from railtwin.topics import (
     spectrum_topic,
 )
 from railtwin_msgs.msg import AccelBlock as AccelBlockMsg
-from railtwin_msgs.msg import Comparison, Detection, Spectrum
+from railtwin_msgs.msg import Comparison, Detection, Impulse, Spectrum
 from railtwin_ros.convert import block_from_msg, odom_from_msg, time_msg
 from railtwin_ros.diagnostics import Status, to_array
 from railtwin_ros.draining import PolledIntake
 from railtwin_ros.lifecycle import run_node
 from railtwin_ros.params import ParamSpec, declare
-from railtwin_ros.qos import DIAGNOSTICS_QOS, LATCHED_QOS, STREAM_QOS, stream_qos
+from railtwin_ros.qos import DIAGNOSTICS_QOS, EVENTS_QOS, LATCHED_QOS, STREAM_QOS, stream_qos
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from railtwin_analysis.convert import detection_msg, row_msg, spectrum_msg
+from railtwin_analysis.convert import detection_msg, impulse_msg, row_msg, spectrum_msg
 
+if TYPE_CHECKING:
+    from railtwin.dynamics.nonlinear.route import Route
+
+#: The impulse status stays WARN for this long after a blow (s of the node's clock).
+IMPULSE_WARN_S = 10.0
 #: Odometry messages taken at most before one block (bounded work per callback; 20 s at 50 Hz).
 MAX_ODOM_CATCH_UP = 1000
 
@@ -117,6 +129,13 @@ SPECS = (
         read_only=True,
     ),
     ParamSpec('set', [''], 'what-ifs of that preset as key=value', read_only=True),
+    ParamSpec(
+        'route_file',
+        '',
+        "route (CSV distance_m,curvature_per_m,cant_rad) for the curve check; '' for the preset's "
+        'route, if it has one',
+        read_only=True,
+    ),
     ParamSpec('window', 'hann', 'window function of the spectra (scipy.signal.get_window)', read_only=True),
     *_band_specs(LOW_BAND),
     *_band_specs(HIGH_BAND),
@@ -167,6 +186,7 @@ class AnalysisNode(Node):
         super().__init__('analysis_node')
         p = declare(self, SPECS)
         sources = list(p['sources'])
+        self._sources = tuple(sources)
         if bad := [s for s in sources if s not in SOURCES]:
             msg = f'parameter sources: unknown source(s) {", ".join(bad)}'
             raise RailtwinError(msg)
@@ -189,8 +209,15 @@ class AnalysisNode(Node):
         )
         config = AnalysisConfig(bands=bands, window=p['window'], stale_timeout_s=p['stale_timeout'])
         self._analyzer = Analyzer(
-            config, layout, modes=modes, rolling_radius=radius, track_spacings=spacings, axle_positions=axles
+            config,
+            layout,
+            modes=modes,
+            rolling_radius=radius,
+            track_spacings=spacings,
+            axle_positions=axles,
+            route=_route(p['route_file'], p['preset'], [s for s in p['set'] if s]),
         )
+        self._last_pass: dict[str, CurvePass] = {}
         self._full = bool(p['full_spectra'])
         qos = stream_qos(p['qos'])
         self._intake = PolledIntake(self)
@@ -217,6 +244,7 @@ class AnalysisNode(Node):
         )
         self._detection_pub = self.create_publisher(Detection, DETECTION_TOPIC, LATCHED_QOS)
         self._comparison_pub = self.create_publisher(Comparison, COMPARISON_TOPIC, LATCHED_QOS)
+        self._impulse_pub = self.create_publisher(Impulse, IMPULSE_TOPIC, EVENTS_QOS)
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, DIAGNOSTICS_QOS)
         self._online: OnlineCalibrator | None = None
         self._fits: FitWorker | None = None
@@ -323,6 +351,12 @@ class AnalysisNode(Node):
         for finding in out.findings:
             self._detection_pub.publish(detection_msg(finding))
             self.get_logger().info(f'{finding.source} {finding.state}: {finding.summary}')
+        for done in out.curve_passes:
+            self._last_pass[done.source] = done
+            self.get_logger().info(f'{done.source} curve: {done.sentence()}')
+        for blow in out.impulses:
+            self._impulse_pub.publish(impulse_msg(blow))
+            self.get_logger().info(f'{blow.source} impulse: {blow.sentence()}')
         if out.comparison:
             table = Comparison()
             table.header.stamp = time_msg(out.stamp_ns)
@@ -340,6 +374,10 @@ class AnalysisNode(Node):
             Status(s.level, f'analysis_node: detector {name}', s.message)
             for name, s in sorted(out.detector_status.items())
         ]
+        statuses += [self._impulse_status(source, out.stamp_ns) for source in self._sources]
+        statuses += [self._ride_status(source) for source in self._sources]
+        if self._analyzer.curving is not None:
+            statuses += [self._curve_status(source) for source in self._sources]
         for source, cause in sorted(out.root_causes.items()):
             statuses.append(
                 Status(
@@ -355,6 +393,67 @@ class AnalysisNode(Node):
                 )
             )
         return statuses
+
+    def _impulse_status(self, source: str, now_ns: int) -> Status:
+        """WARN while a blow is recent (``IMPULSE_WARN_S`` of the clock), else OK."""
+        log = self._analyzer.impulses[source]
+        last = log.last
+        recent = last is not None and now_ns - last.stamp_ns <= IMPULSE_WARN_S * 1e9
+        message = f'{log.count} blows' + (f'; last: {last.sentence()}' if last is not None else '')
+        values: dict[str, object] = {'count': log.count}
+        values.update({f'count_{axis}': n for axis, n in sorted(log.by_axis.items())})
+        return Status('WARN' if recent else 'OK', f'analysis_node: impulses {source}', message, values=values)
+
+    def _ride_status(self, source: str) -> Status:
+        """The latest Sperling index of every floor channel; WARN from 'unpleasant' on."""
+        latest = {
+            f'{location} {axis} Wz': wz
+            for (src, location, axis), wz in sorted(self._analyzer.ride.last.items())
+            if src == source
+        }
+        if not latest:
+            return Status('OK', f'analysis_node: ride {source}', 'no 5 s floor record yet')
+        worst = max(latest, key=lambda k: latest[k])
+        message = f'worst latest Sperling index: {worst.removesuffix(" Wz")} {latest[worst]:.2f}'
+        return Status(
+            'WARN' if latest[worst] >= SPERLING_UNPLEASANT else 'OK',
+            f'analysis_node: ride {source}',
+            message,
+            values=latest,
+        )
+
+    def _curve_status(self, source: str) -> Status:
+        """The latest pass through a curve of the route; WARN when its floor is over the limit."""
+        done = self._last_pass.get(source)
+        name = f'analysis_node: curves {source}'
+        if done is None:
+            return Status('OK', name, 'no curve passed yet')
+        values = {
+            'curve': done.curve.index,
+            'radius_m': done.curve.radius,
+            'speed_mps': done.speed,
+            'plane_mps2': done.plane,
+            'floor_mps2': done.measured,
+            'ratio': done.ratio,
+        }
+        return Status('WARN' if done.over_limit else 'OK', name, done.sentence(), values=values)
+
+
+def _route(route_file: str, preset: str, overrides: list[str]) -> Route | None:
+    """The route of the curve check: the file, else the preset's route, else none.
+
+    The nonlinear dynamics (numba, tens of MB) are imported only when there is a route.
+    """
+    if route_file:
+        from railtwin.dynamics.nonlinear.route import Route  # noqa: PLC0415  # see above
+
+        return Route.from_csv(Path(route_file))
+    eff = load_preset(preset, overrides) if preset else None
+    if eff is None or not eff.has('route.radius'):
+        return None
+    from railtwin.dynamics.nonlinear.route import Route  # noqa: PLC0415  # see above
+
+    return Route.of_preset(eff)
 
 
 def main(args: list[str] | None = None) -> None:

@@ -8,9 +8,10 @@ from typing import Any
 import numpy as np
 from railtwin.analysis.compare import ComparisonRow
 from railtwin.analysis.findings import Finding
+from railtwin.analysis.impulses import ImpulseEvent
 from railtwin.analysis.window import ChannelSpectrum
 from railtwin_msgs.msg import ComparisonRow as RowMsg
-from railtwin_msgs.msg import Detection, Spectrum
+from railtwin_msgs.msg import Detection, Impulse, Spectrum
 from railtwin_ros.convert import time_msg
 
 
@@ -66,6 +67,22 @@ def detection_msg(f: Finding) -> Detection:
         'confidence',
         'mode_frequency',
     )
+    return msg
+
+
+def impulse_msg(e: ImpulseEvent) -> Impulse:
+    """An ``Impulse`` message of one blow."""
+    msg = Impulse()
+    msg.header.stamp = time_msg(e.stamp_ns)
+    msg.header.frame_id = e.location
+    msg.channel = int(e.channel)
+    msg.seen_at = list(e.seen_at)
+    msg.summary = e.sentence()
+    _fill(msg, e, str, 'source', 'axis', 'kind')
+    _fill(msg, e, float, 'peak', 'crest')
+    msg.duration = float(e.duration_s)
+    msg.distance = float(e.distance_m)
+    msg.speed = float(e.speed_mps)
     return msg
 
 

@@ -22,6 +22,8 @@ from __future__ import annotations
 import json
 import sys
 import time
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
@@ -48,12 +50,22 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
+if TYPE_CHECKING:
+    from railtwin.dynamics.nonlinear.route import Route
+
 MODEL_PREFIX = 'model.'
 
 
 SPECS = (
     ParamSpec('preset', 'suspended_monorail', 'vehicle preset (name or TOML path)', read_only=True),
     ParamSpec('set', [''], 'start-up what-ifs as key=value (preset keys)', read_only=True),
+    ParamSpec(
+        'route_file',
+        '',
+        "route (CSV distance_m,curvature_per_m,cant_rad) in place of the preset's curve ('' for "
+        "the preset's; nonlinear presets only)",
+        read_only=True,
+    ),
     ParamSpec(
         'sample_rate', 2000.0, 'output sampling rate (Hz)', minimum=1.0, maximum=20000.0, read_only=True
     ),
@@ -145,6 +157,7 @@ class SimNode(Node):
             seed=p['seed'],
             # Calibration identifies the out-of-roundness per axle: hold it in that form.
             per_axle=bool(p['adopt_calibration']),
+            route=_route(p['route_file']),
         )
         self._declare_model_parameters()
         self.add_on_set_parameters_callback(self._on_set)
@@ -357,6 +370,15 @@ class SimNode(Node):
             },
         )
         self._diag_pub.publish(to_array([status], self.get_clock().now()))
+
+
+def _route(path: str) -> Route | None:
+    """The route file's route, or None (the nonlinear dynamics are imported only for one)."""
+    if not path:
+        return None
+    from railtwin.dynamics.nonlinear.route import Route  # noqa: PLC0415  # numba
+
+    return Route.from_csv(Path(path))
 
 
 def main(args: list[str] | None = None) -> None:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from railtwin.analysis.compare import ComparisonRow
 from railtwin.analysis.findings import Finding
+from railtwin.analysis.impulses import ImpulseEvent
 from railtwin.analysis.window import ChannelSpectrum
 
 # Generated messages and rclpy come from the colcon install tree (make test sources it).
@@ -76,3 +77,15 @@ def test_a_spectrum_message_holds_every_field_of_the_spectrum() -> None:
     assert _unmatched(msg, spectrum) == {'header'}
     assert msg.header.frame_id == spectrum.location
     assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == spectrum.stamp_ns
+
+
+def test_an_impulse_message_holds_every_field_of_the_blow() -> None:
+    blow = _distinct(ImpulseEvent, axis='y', seen_at=('bogie1/frame', 'bogie2/frame'))
+    msg = convert.impulse_msg(blow)
+    assert _unmatched(msg, blow) == {'header', 'kind', 'duration', 'distance', 'speed', 'summary'}
+    assert (msg.duration, msg.distance, msg.speed) == (blow.duration_s, blow.distance_m, blow.speed_mps)
+    assert msg.kind == blow.kind
+    assert 'guide or stable wheel' in msg.kind
+    assert msg.summary == blow.sentence()
+    assert msg.header.frame_id == blow.location
+    assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == blow.stamp_ns

@@ -1,19 +1,23 @@
 """analysis_node as a real process: the bundled (SYNTHETIC) reference run replayed into it
 yields the wheel-eccentricity finding and the car-body resonance; a stream that stops shows
-STALE on /diagnostics; with ``split_spectra`` each channel and band also has its own topic.
+STALE on /diagnostics; with ``split_spectra`` each channel and band also has its own topic; the
+twin's run through a tight curve gives blows on /analysis/impulses, placed on the run.
 """
 
 from __future__ import annotations
 
+import math
 import signal
+from pathlib import Path
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from railtwin.bag.codec import stamp_to_ns
-from railtwin.topics import SPECTRUM_TOPIC, spectrum_topic
+from railtwin.cli.main import main as railtwin_cli
+from railtwin.topics import IMPULSE_TOPIC, SPECTRUM_TOPIC, spectrum_topic
 from railtwin.units import mps_to_kmh
-from railtwin_msgs.msg import AccelBlock, Detection, Spectrum
-from railtwin_ros.qos import stream_qos
+from railtwin_msgs.msg import AccelBlock, Detection, Impulse, Spectrum
+from railtwin_ros.qos import EVENTS_QOS, stream_qos
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -132,3 +136,46 @@ def test_split_spectra_put_each_channel_and_band_on_its_own_topic(ros: RosRun, c
     assert spectrum_topic('measured', 'floor/front', 'x', 'low') in names
     assert spectrum_topic('measured', 'floor/mid', 'z', 'high') not in names
     assert spectrum_topic('sim', 'floor/mid', 'z', 'low') not in names  # a source not analysed
+
+
+#: The curve of the test run: it starts 0.5 m in, then 3 m of transition, 12 m of arc and 3 m
+#: of transition (the preset's R 12 m curve); the car reaches 1.8 m either side of its centre.
+CURVE_M = (0.5, 0.5 + 3.0 + 12.0 + 3.0)
+
+
+@pytest.mark.ros
+def test_the_blows_of_a_tight_curve_are_published_where_they_happened(
+    ros: RosRun, client: Node, tmp_path: Path
+) -> None:
+    """The micro-suspended twin (SYNTHETIC, nonlinear: guide and stable wheels across their
+    clearance) at 15 km/h through R 12 m, replayed into analysis_node as the twin's streams."""
+    bag = tmp_path / 'curve'
+    argv = ['simulate', 'micro_suspended_monorail', '--set', 'route.start=0.5', '--speed-kmh', '15']
+    assert railtwin_cli([*argv, '--duration', '10', '--out', str(bag)]) == 0
+    blows: list[Impulse] = []
+    client.create_subscription(Impulse, IMPULSE_TOPIC, blows.append, EVENTS_QOS)
+    statuses: list[DiagnosticStatus] = []
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        statuses.extend(s for s in msg.status if s.name == 'analysis_node: impulses sim')
+
+    client.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+    ros.start('railtwin_analysis', 'analysis_node', use_sim_time=True, sources=['sim'])
+    replay = start_replay(ros, bag, rate=4.0, wait_for_subscribers=['/sim/odom'])
+    spin_until(client, lambda: replay.poll() is not None, 60.0)
+    spin_for(client, 1.5)
+    assert replay.returncode == 0
+    assert blows, 'no blow published'
+    for b in blows:
+        assert b.header.frame_id.startswith(('bogie1/', 'bogie2/')), b.summary
+        assert b.seen_at[0] == b.header.frame_id
+        assert b.crest > 6.0
+        assert math.isfinite(b.distance), b.summary
+        # Where a wheel of the car is in the curve, or just after it while the bogies settle.
+        assert CURVE_M[0] - 1.8 <= b.distance <= CURVE_M[1] + 5.0, b.summary
+        assert b.speed == pytest.approx(15 / 3.6, rel=0.01)
+    assert any(b.axis == 'y' for b in blows)  # guide and stable wheels strike sideways
+    warned = [s for s in statuses if s.level == DiagnosticStatus.WARN]
+    assert warned, 'the impulse status never warned'
+    counts = {kv.key: kv.value for kv in statuses[-1].values}
+    assert int(counts['count']) == len(blows)

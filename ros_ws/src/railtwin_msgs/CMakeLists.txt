@@ -9,6 +9,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/AccelBlock.msg"
   "msg/Spectrum.msg"
   "msg/Detection.msg"
+  "msg/Impulse.msg"
   "msg/ComparisonRow.msg"
   "msg/Comparison.msg"
   "srv/SetRate.srv"

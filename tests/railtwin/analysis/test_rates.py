@@ -73,6 +73,7 @@ def test_a_slow_imu_stream_keeps_what_it_can_carry() -> None:
         f"/measured/floor/mid: band 'low' (0.5-20 Hz): upper edge lowered to {usable}",
         f"/measured/bogie1/axle1: band 'low' (0.5-20 Hz): upper edge lowered to {usable}",
         f"/measured/bogie1/axle1: band 'high' (20-100 Hz) dropped: the stream carries up to {usable}",
+        '/measured/bogie1/axle1: not searched for impulses below 200 Hz',
     ]
 
 

@@ -308,3 +308,60 @@ def test_psd_peak_gives_main_frequency_and_bandwidth_of_measured_and_twin(
     assert 'Response PSD main peak (as seed 002)' in text
     assert re.search(r'bogie1/frame\s+z\s+3\.[67]\d\s+4\.[34]\d\s+0\.[67]\d', text)
     assert main(['analyze', str(meas), '--psd-peak', 'bogie9/frame']) == 2
+
+
+def _twin_run_as_measured(tmp_path: Path, *overrides: str) -> Path:
+    """The micro-suspended twin (SYNTHETIC, nonlinear) at 15 km/h for 10 s, its streams written
+    as a measured bag (odometry first at each stamp, as a recording holds them)."""
+    sim, meas = tmp_path / 'sim', tmp_path / 'measured'
+    argv = ['simulate', 'micro_suspended_monorail', '--speed-kmh', '15', '--duration', '10']
+    assert main([*argv, *(a for o in overrides for a in ('--set', o)), '--out', str(sim)]) == 0
+    with BagReader(sim) as src, BagWriter(meas) as out:
+        out.custom_data.update(src.custom_data)
+        odom = iter(src.odometry(odom_topic('sim')))
+        pending = next(odom, None)
+        for topic, block in src.blocks():
+            while pending is not None and pending.stamp_ns <= block.stamp_ns:
+                out.write_odom(odom_topic('measured'), pending)
+                pending = next(odom, None)
+            out.write_block(topic.replace('/sim/', '/measured/', 1), block)
+    return meas
+
+
+def test_the_blows_of_a_tight_curve_are_listed_where_they_happened(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    meas = _twin_run_as_measured(tmp_path, 'route.start=0.5')
+    capsys.readouterr()
+    twin = ['--twin', 'micro_suspended_monorail', '--set', 'route.start=0.5']  # its route too
+    data = _json(capsys, ['analyze', str(meas), *twin, '--json'])
+    impulses = data['impulses']
+    blows = impulses['largest']
+    assert blows
+    assert impulses['counts']['measured']['count'] == len(blows)  # fewer than kept: all listed
+    curve = (0.5, 0.5 + 3.0 + 12.0 + 3.0)  # transitions of 3 m around a 12 m arc; car +-1.8 m
+    for b in blows:
+        assert curve[0] - 1.8 <= b['distance_m'] <= curve[1] + 5.0, b
+        assert b['location'].startswith(('bogie1/', 'bogie2/'))
+        assert b['crest'] > 6.0
+    table = next(t for t in data['tables'] if t['title'].startswith('Impulses'))
+    assert len(table['rows']) == len(blows)
+    # The curve check on the preset's route: the R 12 m right curve's arc (3.5-15.5 m) passed
+    # at 15 km/h; the track plane's -v^2/R; the suspended body leans into the resultant, so its
+    # floor feels less than that, with the same sign.
+    (done,) = data['curves']
+    assert (done['curve'], done['direction'], done['radius_m']) == (1, 'right', pytest.approx(12.0, rel=0.01))
+    assert done['speed_mps'] == pytest.approx(15 / 3.6, rel=0.01)
+    assert done['plane_mps2'] == pytest.approx(-((15 / 3.6) ** 2) / 12.0, rel=0.02)
+    assert 0.0 < done['ratio'] < 1.0
+    assert any(t['title'].startswith('Curves') for t in data['tables'])
+
+
+def test_the_same_twin_on_straight_track_has_no_blow(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    meas = _twin_run_as_measured(tmp_path, 'route.radius=0')
+    capsys.readouterr()
+    data = _json(capsys, ['analyze', str(meas), '--json'])
+    assert data['impulses'] == {'counts': {}, 'largest': []}
+    assert not any(t['title'].startswith('Impulses') for t in data['tables'])

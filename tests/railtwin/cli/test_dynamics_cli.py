@@ -161,3 +161,33 @@ def test_simulate_a_nonlinear_preset_reports_lift_off_and_lateral_ride(
         blocks = [b for _, b in bag.blocks(['/sim/floor/mid/accel'])]
     assert blocks[0].channels == (32, 33)
     assert blocks[0].unavailable_channels == (31,)
+
+
+def test_simulate_follows_a_route_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A route file with the preset's R 12 m curve turned to the left: the
+    outer wheels are now the right ones."""
+    route = tmp_path / 'route.csv'
+    route.write_text(
+        'distance_m,curvature_per_m,cant_rad\n0,0,0\n1,0,0\n4,0.0833333,0\n16,0.0833333,0\n19,0,0\n',
+        encoding='utf-8',
+    )
+    argv = ['simulate', 'micro_suspended_monorail', '--speed-kmh', '15', '--duration', '6']
+    summary = _json(capsys, [*argv, '--route', str(route), '--out', str(tmp_path / 'sim'), '--json'])
+    assert summary['route'] == str(route)
+    events = summary['contact_events']
+    assert isinstance(events, dict)
+    lifts = [e for e in events['first'] if e['kind'] == 'lift_off']
+    assert lifts
+    assert all(e['element'].endswith('R') for e in lifts)  # left curve: the outer, right side
+
+
+def test_simulate_refuses_a_route_for_a_vertical_model(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    route = tmp_path / 'route.csv'
+    route.write_text('distance_m,curvature_per_m,cant_rad\n0,0,0\n', encoding='utf-8')
+    argv = ['simulate', 'suspended_monorail', '--speed-kmh', '20', '--duration', '1']
+    assert main([*argv, '--route', str(route), '--out', str(tmp_path / 'sim')]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1
+    assert 'vertical model without curves' in err

@@ -23,11 +23,14 @@ ACCEL_BLOCK_TYPE = 'railtwin_msgs/msg/AccelBlock'
 ODOMETRY_TYPE = 'nav_msgs/msg/Odometry'
 SPECTRUM_TYPE = 'railtwin_msgs/msg/Spectrum'
 DETECTION_TYPE = 'railtwin_msgs/msg/Detection'
+IMPULSE_TYPE = 'railtwin_msgs/msg/Impulse'
 COMPARISON_TYPE = 'railtwin_msgs/msg/Comparison'
 
 #: Topics of the analysis outputs (the per-channel spectra: :func:`spectrum_topic`).
 SPECTRUM_TOPIC = '/analysis/spectrum'
 DETECTION_TOPIC = '/analysis/detections'
+#: One message per blow at a bogie or axle box (``analysis/impulses.py``).
+IMPULSE_TOPIC = '/analysis/impulses'
 COMPARISON_TOPIC = '/analysis/comparison'
 #: Latched std_msgs/String (JSON): the twin's parameters identified online as they settle.
 CALIBRATION_TOPIC = '/analysis/calibration'

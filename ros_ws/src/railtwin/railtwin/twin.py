@@ -34,13 +34,14 @@ from railtwin.dynamics.coupled import StreamSimulator, simulator_for, validate
 from railtwin.dynamics.scenarios import per_axle_oor
 from railtwin.dynamics.speed import SpeedProfile
 from railtwin.dynamics.vehicles import NONLINEAR_MODELS
-from railtwin.errors import RailtwinError
+from railtwin.errors import PresetError, RailtwinError
 from railtwin.follow import BlockSlot, FloatArray
 from railtwin.layout import Layout
 from railtwin.odometry import OdomSample
 
 if TYPE_CHECKING:
     from railtwin.dynamics.nonlinear import NonlinearSimulator
+    from railtwin.dynamics.nonlinear.route import Route
 from railtwin.units import kmh_to_mps
 
 Value = float | str
@@ -84,7 +85,9 @@ class Twin:
         sample_rate: float = 2000.0,
         seed: int = 0,
         per_axle: bool = False,
+        route: Route | None = None,
     ) -> None:
+        self.route = route
         self._base = per_axle_oor(load_preset(preset)) if per_axle else load_preset(preset)
         self.preset = self._base.with_overrides(overrides)
         self.layout = layout
@@ -136,12 +139,15 @@ class Twin:
             self._sim.update(self.preset, default_excitation(self.preset, seed=self.seed))
 
     def _new_simulator(self) -> StreamSimulator | NonlinearSimulator:
+        if self.route is not None and self.preset.model not in NONLINEAR_MODELS:
+            msg = f'route {self.route.origin}: preset {self.preset.name} is a vertical model without curves'
+            raise PresetError(msg)
         if self.preset.model in NONLINEAR_MODELS:  # lift-off, guide contacts, lateral DOFs
             from railtwin.dynamics.nonlinear import NonlinearSimulator  # noqa: PLC0415  # numba only here
             from railtwin.dynamics.nonlinear.presets import build_nonlinear  # noqa: PLC0415
 
             return NonlinearSimulator(
-                build_nonlinear(self.preset),
+                build_nonlinear(self.preset, self.route),
                 default_excitation(self.preset, seed=self.seed),
                 sample_rate=self.sample_rate,
                 seed=self.seed,

@@ -155,6 +155,14 @@ def test_simulated_curve_settles_on_the_quasi_static_state() -> None:
     assert block.force('bogie1.wheel1R')[-1] == pytest.approx(fel_static[tyre, 0], rel=0.02)
     roll = model.system.dof_names.index('carbody.roll')
     assert block.displacement[-1, roll] == pytest.approx(q_static[roll], rel=0.02)
+    # The floor's lateral accelerometer feels the curve's centripetal acceleration, less what
+    # the body's outward swing tips gravity into its axis (V^2 kappa + g theta): less than the
+    # centripetal acceleration, with its sign, because the suspended body leans into the resultant.
+    floor = block.outputs.index(('floor/mid', 'y'))
+    felt = float(np.mean(block.accel[-400:, floor]))
+    centripetal = v * v * (-1.0 / 20.0)  # the preset's curve turns right
+    assert felt == pytest.approx(centripetal + G0 * block.displacement[-1, roll], abs=0.02)
+    assert 0.0 < felt / centripetal < 1.0
 
 
 def test_modes_of_the_linearisation() -> None:

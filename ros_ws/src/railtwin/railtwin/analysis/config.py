@@ -13,6 +13,7 @@ statistics of an amplitude spectrum (see ``spectra.py``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Literal, get_args
 
@@ -265,6 +266,44 @@ class DetectorConfig:
 
 
 @dataclass(frozen=True)
+class ImpulseConfig:
+    """Thresholds of the impulse detector (``impulses.py``; each a stated assumption given there).
+
+    Attributes:
+        crest: An impulse exceeds this many background RMS (1).
+        min_peak: ... and this acceleration (m/s^2), so that a quiet sensor's noise spike is
+            not an impact.
+        highpass_hz: Corner of the high-pass filter (Hz): below the car-body and bogie modes
+            that carry vibration (> 0.5 Hz), above a curve's quasi-static acceleration.
+        background_s: Time constant of the background mean square, and the warm-up (s).
+            A 2 s warm-up: a stream's first 2 s (and after a restart) are not searched.
+        merge_s: Flags closer than this are one event (s): one blow rings for a few ms.
+        max_events: Events kept per run for the report (the counts cover all).
+    """
+
+    crest: float = 6.0
+    min_peak: float = 2.0
+    highpass_hz: float = 2.0
+    background_s: float = 2.0
+    merge_s: float = 0.05
+    max_events: int = 1000
+
+    def check(self) -> None:
+        """Raise RailtwinError on a value out of range."""
+        bad = [
+            name
+            for name in ('crest', 'min_peak', 'highpass_hz', 'background_s', 'merge_s')
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0)
+        ]
+        if bad:
+            msg = f'impulse detector: {", ".join(bad)} must be finite and > 0'
+            raise AnalysisConfigError(msg)
+        if self.max_events < 1:
+            msg = f'impulse detector: max_events {self.max_events} must be >= 1'
+            raise AnalysisConfigError(msg)
+
+
+@dataclass(frozen=True)
 class AnalysisConfig:
     """All options of the analysis engine.
 
@@ -287,6 +326,7 @@ class AnalysisConfig:
         compare_every_s: The comparison table is rebuilt at most this often (s of data).
         viewer_lines: Lines of a decimated spectrum for viewers (1).
         detect_sources: Sources the detectors run on.
+        impulses: The impulse detector (bogies and axle boxes).
     """
 
     bands: tuple[BandConfig, ...] = (LOW_BAND, HIGH_BAND)
@@ -303,6 +343,7 @@ class AnalysisConfig:
     compare_every_s: float = 5.0
     viewer_lines: int = 256
     detect_sources: tuple[str, ...] = ('measured', 'sim')
+    impulses: ImpulseConfig = field(default_factory=ImpulseConfig)
 
     def check(self, sample_rate: float) -> None:
         """Validate every option for a stream sampled at ``sample_rate`` (Hz)."""
@@ -319,6 +360,7 @@ class AnalysisConfig:
             msg = f'unknown window {self.window!r} (expected one of {", ".join(WINDOW_TYPES)})'
             raise AnalysisConfigError(msg)
         self.detector.check()
+        self.impulses.check()
         if self.clip_level is not None and not self.clip_level > 0:
             msg = f'clip_level {self.clip_level} m/s^2 must be > 0'
             raise AnalysisConfigError(msg)

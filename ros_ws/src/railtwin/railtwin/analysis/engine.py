@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -25,11 +26,14 @@ from railtwin.analysis.axlephase import AxlePhases
 from railtwin.analysis.candidates import wavelength_candidates
 from railtwin.analysis.compare import Comparison, ComparisonRow
 from railtwin.analysis.config import DEFAULT_TRACK_SPACINGS, AnalysisConfig, BandConfig, place_of
+from railtwin.analysis.curving import CurveCheck, CurvePass
 from railtwin.analysis.detector_bank import DetectorBank
 from railtwin.analysis.detectors import LineProfile, ModeLike, Profiles
 from railtwin.analysis.findings import Finding
+from railtwin.analysis.impulses import MIN_RATE_HZ, ImpulseEvent, ImpulseLog, ImpulseWatch
 from railtwin.analysis.lines import FIELDS, EvidenceStore
 from railtwin.analysis.ods import DeflectionShapes
+from railtwin.analysis.ride import RideIndex
 from railtwin.analysis.rootcause import RootCause
 from railtwin.analysis.runviews import RunViewStore
 from railtwin.analysis.speed import SpeedTrack, WindowSpeed
@@ -47,6 +51,9 @@ from railtwin.errors import RailtwinError
 from railtwin.layout import Layout, load_layout
 from railtwin.odometry import OdomSample
 from railtwin.topics import SOURCES
+
+if TYPE_CHECKING:  # read, not built here: the nonlinear dynamics load numba
+    from railtwin.dynamics.nonlinear.route import Route
 
 #: A gap or a skipped window keeps a location at WARN for this long (s of data).
 WARN_HOLD_S = 10.0
@@ -71,6 +78,10 @@ class AnalysisOutput:
         location_status: Per ``/<source>/<location>``.
         detector_status: Per ``<source>/<detector>``.
         root_causes: Per source, the ranked root cause of its dominant speed line.
+        impulses: Blows found at the bogies and axle boxes since the last poll, grouped
+            across locations and located on the run (``impulses.py``).
+        curve_passes: Passes through a curve of the route completed since the last poll
+            (``curving.py``; none without a route).
     """
 
     stamp_ns: int
@@ -80,6 +91,13 @@ class AnalysisOutput:
     location_status: dict[str, Status]
     detector_status: dict[str, Status]
     root_causes: dict[str, RootCause]
+    impulses: tuple[ImpulseEvent, ...] = ()
+    curve_passes: tuple[CurvePass, ...] = ()
+
+
+#: Kinds of location searched for impulses: a blow is felt at the wheels' own structure; the
+#: floor, behind the suspension, sees it filtered.
+IMPULSE_PLACES = frozenset({'axle box', 'bogie'})
 
 
 @dataclass(frozen=True)
@@ -114,6 +132,8 @@ class Analyzer:
         axle_positions: Axle-box location -> longitudinal place of its axle (m, forward of the
             car centre), for the axle-box phases that tell a track feature from a wheel
             (``axlephase``); None or fewer than two: the wavelength decides alone.
+        route: The route the run follows (curvature and cant along the odometry's distance),
+            for the curve check (``curving``); None: no curve check.
     """
 
     def __init__(
@@ -125,6 +145,7 @@ class Analyzer:
         rolling_radius: float | None = None,
         track_spacings: dict[str, float] | None = None,
         axle_positions: Mapping[str, float] | None = None,
+        route: Route | None = None,
     ) -> None:
         self.config = config or AnalysisConfig()
         self.config.check(sample_rate=math.inf)
@@ -150,6 +171,7 @@ class Analyzer:
         self._channel_places = {ch.number: place_of(ch.location) for ch in self.layout.channels}
         self._channel_places_by_loc = {loc: place_of(loc) for loc in self.layout.locations}
         self._candidates = wavelength_candidates(rolling_radius, spacings, self.config.detector)
+        self.route = route
         self.resets = 0
         self.unknown_location_blocks = 0
         #: What the analysis left out, once per stream and cause (a band a stream's rate
@@ -177,6 +199,14 @@ class Analyzer:
         }
         self._queue: list[_Queued] = []
         self._queued_samples = 0
+        self._watches: dict[tuple[str, str], ImpulseWatch] = {}
+        #: Passes through the route's curves (run-long, the latest kept); None without a route.
+        self.curving = CurveCheck(self.route) if self.route is not None else None
+        self._new_passes: list[CurvePass] = []
+        #: Sperling indices of the floor by source, location, axis and speed band (run-long).
+        self.ride = RideIndex(self.config.compare_speed_band)
+        #: Per source: every blow found, counted, the largest kept (run-long, kept on a jump).
+        self.impulses: dict[str, ImpulseLog] = {s: ImpulseLog(self.config.impulses) for s in SOURCES}
         self._latest_ns: dict[str, int] = {}
         self._sim_seen = False
         self._last_compare_ns: int | None = None
@@ -222,8 +252,29 @@ class Analyzer:
         if source == 'sim':
             self._note_twin(block)
         self._latest_ns[source] = max(self._latest_ns.get(source, 0), block.stamp_ns)
+        self._watch_events(source, block)
         for band in st.bands:
             self._run_windows(source, block.location, st, band)
+
+    def _watch_events(self, source: str, block: AccelBlock) -> None:
+        """The checks beside the windows: ride and curves at the floor, blows elsewhere."""
+        place = self._channel_places_by_loc[block.location]
+        if place == 'floor':
+            self.ride.push(source, block, self._speed[source])
+            if self.curving is not None:
+                self._new_passes += self.curving.push(source, block, self._speed[source])
+        if place not in IMPULSE_PLACES:
+            return
+        key = (source, block.location)
+        if block.sample_rate < MIN_RATE_HZ:
+            note = f'/{source}/{block.location}: not searched for impulses below {MIN_RATE_HZ:g} Hz'
+            if note not in self.notes:
+                self.notes.append(note)
+            return
+        watch = self._watches.get(key)
+        if watch is None:
+            watch = self._watches[key] = ImpulseWatch(source, block.location, self.config.impulses)
+        self.impulses[source].add(watch.push(block))
 
     def _fit_bands(self, source: str, location: str, sample_rate: float) -> tuple[BandConfig, ...]:
         """The bands of a location's kind, as far as a stream at ``sample_rate`` carries them."""
@@ -416,6 +467,7 @@ class Analyzer:
         full_spectra: bool = False,
         force_comparison: bool = False,
         with_spectra: bool = True,
+        final: bool = False,
     ) -> AnalysisOutput:
         """Spectra, changed findings, comparison and status since the last poll.
 
@@ -425,8 +477,12 @@ class Analyzer:
             force_comparison: Return the comparison table even before ``compare_every_s``.
             with_spectra: False leaves the per-channel spectrum records out (``spectra`` is
                 empty): an offline analysis that publishes none need not build them.
+            final: The run has ended: the blows and curve passes still open are closed and
+                returned as well.
         """
         self._flush()
+        if final:
+            self._close_events()
         now = now_ns if now_ns is not None else max(self._latest_ns.values(), default=0)
         viewer = None if full_spectra else self.config.viewer_lines
         spectra: list[ChannelSpectrum] = []
@@ -451,6 +507,12 @@ class Analyzer:
                         )
                     )
         comparison = self._comparison_rows(now, force=force_comparison)
+        impulses = [
+            blow
+            for source, log in self.impulses.items()
+            for blow in log.take(None if final else self._latest_ns.get(source), self._speed[source])
+        ]
+        passes, self._new_passes = self._new_passes, []
         return AnalysisOutput(
             stamp_ns=now,
             spectra=tuple(spectra),
@@ -461,7 +523,16 @@ class Analyzer:
                 self._has_odometry(), self._latest_ns, now, self.config.stale_timeout_s
             ),
             root_causes=self.bank.root_causes(),
+            impulses=tuple(sorted(impulses, key=lambda e: e.stamp_ns)),
+            curve_passes=tuple(passes),
         )
+
+    def _close_events(self) -> None:
+        """The end of the run: close every open blow and curve pass."""
+        for (source, _), watch in self._watches.items():
+            self.impulses[source].add(watch.finish())
+        if self.curving is not None:
+            self._new_passes += self.curving.finish()
 
     def _comparison_rows(self, now: int, *, force: bool) -> tuple[ComparisonRow, ...]:
         """The table when it changed and ``compare_every_s`` has passed (or when forced)."""
@@ -501,6 +572,13 @@ class Analyzer:
         self.resets += 1
         for key in [k for k in self._streams if k[0] == source]:
             del self._streams[key]
+            if (watch := self._watches.pop(key, None)) is not None:
+                self.impulses[source].add(watch.finish())
+        # What is held is located with the odometry about to be forgotten, for the next poll.
+        self.impulses[source].settle(self._speed[source])
+        self.ride.drop_partial(source)
+        if self.curving is not None:
+            self._new_passes += self.curving.close(source)
         self._speed[source].clear()
         for key, store in self._stores.items():
             if key[0] == source:
@@ -565,6 +643,8 @@ class Analyzer:
             'evidence_records': {f'{s}/{b}': len(st) for (s, b), st in self._stores.items()},
             'findings_active': [f.as_dict() for f in self.bank.active_findings()],
             'root_causes': {s: rc.as_dict() for s, rc in self.bank.root_causes().items()},
+            'impulses': {s: log.summary() for s, log in self.impulses.items()},
+            'curve_passes': len(self.curving.passes) if self.curving is not None else None,
             'resets': self.resets,
             'unknown_location_blocks': self.unknown_location_blocks,
             'notes': list(self.notes),

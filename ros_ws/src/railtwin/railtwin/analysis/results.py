@@ -17,7 +17,11 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 from railtwin.analysis.compare import ComparisonRow
+from railtwin.analysis.curving import LATERAL_LIMIT, CurvePass
 from railtwin.analysis.findings import Finding
+from railtwin.analysis.impulses import ImpulseEvent
+from railtwin.analysis.ride import RideRow
+from railtwin.blocks import NS_PER_S
 from railtwin.units import KMH_PER_MPS
 
 #: The twin agrees with the recording in one band when its dominant frequency is within this
@@ -331,3 +335,151 @@ def psd_peak_table(peaks: Sequence[Mapping[str, object]], band: tuple[float, flo
         '"-" where a peak does not close inside the band or a source is missing'
     )
     return Table('Response PSD main peak (as seed 002)', PSD_PEAK_COLUMNS, tuple(rows), note)
+
+
+IMPULSE_COLUMNS = (
+    Column('source', 'source'),
+    num('time_s', 't (s)', 3),
+    num('distance_m', 'distance (m)', 1),
+    num('speed_kmh', 'v (km/h)', 1),
+    Column('location', 'strongest at'),
+    Column('axis', 'axis'),
+    num('peak_mps2', 'peak (m/s^2)', 1),
+    num('crest', 'crest factor', 1),
+    num('duration_ms', 'duration (ms)', 1),
+    num('locations', 'locations', 0),
+)
+
+
+def impulse_table(events: Sequence[ImpulseEvent], counts: Mapping[str, Mapping[str, object]]) -> Table:
+    """The blows at the bogies and axle boxes (the largest kept, in time order), and how many in all."""
+    rows = tuple(
+        Row(
+            {
+                'source': LABEL.get(e.source, e.source),
+                'time_s': e.stamp_ns / NS_PER_S,
+                'distance_m': e.distance_m,
+                'speed_kmh': e.speed_mps * KMH_PER_MPS,
+                'location': e.location,
+                'axis': e.axis,
+                'peak_mps2': e.peak,
+                'crest': e.crest,
+                'duration_ms': e.duration_s * 1e3,
+                'locations': len(e.seen_at),
+            },
+            'bad',
+        )
+        for e in events
+    )
+    total = '; '.join(
+        f'{LABEL.get(s, s)} {c.get("count", 0)} (' + _axes(c.get('by_axis')) + ')' for s, c in counts.items()
+    )
+    note = (
+        f'blows in all: {total}; a lateral blow at a bogie is a guide or stable wheel striking its rail, '
+        'a vertical one a wheel landing, a joint or a finger plate; "locations": sensors that felt it'
+    )
+    return Table('Impulses at the bogies and axle boxes', IMPULSE_COLUMNS, rows, note)
+
+
+def _axes(by_axis: object) -> str:
+    """``y 30, z 9`` of a count per axis."""
+    return ', '.join(f'{a} {n}' for a, n in by_axis.items()) if isinstance(by_axis, Mapping) else ''
+
+
+RIDE_COLUMNS = (
+    Column('location', 'location'),
+    Column('axis', 'axis'),
+    Column('weighting', 'weighting'),
+    Column('speed_kmh', 'speed (km/h)'),
+    num('measured_mean', 'measured Wz', 2),
+    num('measured_max', 'measured max', 2),
+    num('twin_mean', 'twin Wz', 2),
+    num('twin_max', 'twin max', 2),
+    Column('records', 'records (measured/twin)'),
+)
+
+
+def ride_table(rows: Sequence[RideRow]) -> Table:
+    """Sperling indices of the floor channels by speed band, measured beside twin."""
+    cells: dict[tuple[str, str, float], dict[str, RideRow]] = {}
+    for r in rows:
+        cells.setdefault((r.location, r.axis, r.speed_low), {})[r.source] = r
+    out = []
+    for (location, axis, low), by_source in cells.items():
+        m, t = by_source.get('measured'), by_source.get('sim')
+        any_row = m or t
+        assert any_row is not None
+        speed = (
+            f'{low * KMH_PER_MPS:.0f}-{any_row.speed_high * KMH_PER_MPS:.0f}'
+            if math.isfinite(low)
+            else 'no odometry'
+        )
+        out.append(
+            Row(
+                {
+                    'location': location,
+                    'axis': axis,
+                    'weighting': any_row.direction,
+                    'speed_kmh': speed,
+                    'measured_mean': m.mean if m else math.nan,
+                    'measured_max': m.max if m else math.nan,
+                    'twin_mean': t.mean if t else math.nan,
+                    'twin_max': t.max if t else math.nan,
+                    'records': f'{m.records if m else 0}/{t.records if t else 0}',
+                },
+                'bad' if max(m.max if m else 0.0, t.max if t else 0.0) >= SPERLING_UNPLEASANT else '',
+            )
+        )
+    note = (
+        'Sperling Wz of 5 s records of each floor channel (vertical weighting for z, lateral for y; '
+        "x has none), filed by the record's mean speed; 1 just noticeable, 2.5 pronounced, "
+        f'3 strong but tolerable, {SPERLING_UNPLEASANT:g} unpleasant (marked), 4 harmful'
+    )
+    return Table('Ride comfort at the floor (Sperling)', RIDE_COLUMNS, tuple(out), note)
+
+
+#: Sperling's "unpleasant" (the scale in ``railtwin.comfort``).
+SPERLING_UNPLEASANT = 3.5
+
+
+CURVE_COLUMNS = (
+    Column('source', 'source'),
+    num('curve', 'curve', 0),
+    num('radius_m', 'R (m)', 0),
+    Column('direction', 'direction'),
+    Column('span_m', 'full curvature (m)'),
+    num('time_s', 't (s)', 1),
+    num('speed_kmh', 'v (km/h)', 1),
+    num('plane_mps2', 'track plane (m/s^2)', 3),
+    num('measured_mps2', 'floor (m/s^2)', 3),
+    num('ratio', 'floor / plane', 2),
+)
+
+
+def curve_table(passes: Sequence[CurvePass]) -> Table:
+    """The quasi-static lateral acceleration of every curve pass, at the floor and in the track plane."""
+    rows = tuple(
+        Row(
+            {
+                'source': LABEL.get(p.source, p.source),
+                'curve': p.curve.index,
+                'radius_m': p.curve.radius,
+                'direction': p.curve.direction,
+                'span_m': f'{p.curve.start_m:.1f}-{p.curve.end_m:.1f}',
+                'time_s': p.start_ns / NS_PER_S,
+                'speed_kmh': p.speed * KMH_PER_MPS,
+                'plane_mps2': p.plane,
+                'measured_mps2': p.measured,
+                'ratio': p.ratio,
+            },
+            'bad' if p.over_limit else '',
+        )
+        for p in passes
+    )
+    note = (
+        'mean lateral specific force at floor/mid over the full-curvature part, + to the left; track plane: '
+        'v^2 kappa cos(phi) + g sin(phi) (the cant deficiency as an acceleration); ratio 1: the body follows '
+        'the track plane, above 1: it rolls outwards, towards 0: it leans into the resultant '
+        f'(a suspended body); marked: floor over {LATERAL_LIMIT:g} m/s^2'
+    )
+    return Table('Curves: quasi-static lateral acceleration', CURVE_COLUMNS, rows, note)

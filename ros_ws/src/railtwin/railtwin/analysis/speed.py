@@ -69,6 +69,7 @@ class SpeedTrack:
     def __init__(self, capacity: int = ODOM_HISTORY) -> None:
         self._stamps = np.zeros(2 * capacity, dtype=np.int64)
         self._speeds = np.zeros(2 * capacity, dtype=np.float64)
+        self._distances = np.zeros(2 * capacity, dtype=np.float64)
         self._capacity = capacity
         self._n = 0
 
@@ -89,11 +90,38 @@ class SpeedTrack:
             keep = self._capacity
             self._stamps[:keep] = self._stamps[self._n - keep : self._n]
             self._speeds[:keep] = self._speeds[self._n - keep : self._n]
+            self._distances[:keep] = self._distances[self._n - keep : self._n]
             self._n = keep
         self._stamps[self._n] = odom.stamp_ns
         self._speeds[self._n] = abs(odom.speed)
+        self._distances[self._n] = odom.distance
         self._n += 1
         return True
+
+    def at(self, stamp_ns: int) -> tuple[float, float]:
+        """(distance (m), speed (m/s)) at an instant, linear between samples.
+
+        Beyond the newest (or before the oldest) sample the distance runs on at that sample's
+        speed; farther than ``MAX_ODOM_DISTANCE_S`` from any sample it is (NaN, NaN).
+        """
+        if not self._n:
+            return math.nan, math.nan
+        stamps = self._stamps[: self._n]
+        i = int(np.searchsorted(stamps, stamp_ns, side='right'))
+        reach = MAX_ODOM_DISTANCE_S * NS_PER_S
+        if 0 < i < self._n:
+            t0, t1 = int(stamps[i - 1]), int(stamps[i])
+            if min(stamp_ns - t0, t1 - stamp_ns) > reach:
+                return math.nan, math.nan
+            w = (stamp_ns - t0) / (t1 - t0)
+            d = (1 - w) * self._distances[i - 1] + w * self._distances[i]
+            return float(d), float((1 - w) * self._speeds[i - 1] + w * self._speeds[i])
+        k = 0 if i == 0 else self._n - 1
+        dt = (stamp_ns - int(stamps[k])) / NS_PER_S
+        if abs(dt) > MAX_ODOM_DISTANCE_S:
+            return math.nan, math.nan
+        v = float(self._speeds[k])
+        return float(self._distances[k] + v * dt), v
 
     def clear(self) -> None:
         """Forget every sample."""

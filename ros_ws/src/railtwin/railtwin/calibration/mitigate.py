@@ -266,6 +266,31 @@ def offending_mode(preset: Preset, speed: float, location: str = 'floor/mid') ->
     return ranked[0][0]
 
 
+def _secondary_candidates(preset: Preset) -> list[Candidate]:
+    """Changes of the secondary suspension: seed 000's stiffness, and halving or doubling."""
+    k_sec, c_sec = preset.value('secondary.stiffness'), preset.value('secondary.damping')
+    return [
+        Candidate(
+            'secondary stiffness 0.3 MN/m',
+            'seed 000 section 3.4: the abnormal low-speed vibration disappears at 0.3 MN/m',
+            {'secondary.stiffness': SEED000_SECONDARY},
+        ),
+        Candidate(
+            'secondary stiffness x0.5',
+            f'half the current {k_sec:.3g} N/m',
+            {'secondary.stiffness': 0.5 * k_sec},
+        ),
+        Candidate(
+            'secondary damping x0.5',
+            f'half the current {c_sec:.3g} N s/m',
+            {'secondary.damping': 0.5 * c_sec},
+        ),
+        Candidate(
+            'secondary damping x2', f'twice the current {c_sec:.3g} N s/m', {'secondary.damping': 2.0 * c_sec}
+        ),
+    ]
+
+
 def rank_fixes(
     preset: Preset,
     history: SpeedHistory,
@@ -298,7 +323,6 @@ def rank_fixes(
         f'{mode.label} ({mode.kind}, {mode.frequency_hz:.2f} Hz undamped), '
         f'crossing at {mps_to_kmh(v_cross):.1f} km/h'
     )
-    k_sec, c_sec = preset.value('secondary.stiffness'), preset.value('secondary.damping')
     candidates: list[Candidate] = []
     renewed = dict(wheels_renewed(preset, RENEWED_RESIDUAL).params)
     changes_renew = {
@@ -315,33 +339,11 @@ def rank_fixes(
             changes_renew,
         )
     )
-    candidates.append(
-        Candidate(
-            'secondary stiffness 0.3 MN/m',
-            'seed 000 section 3.4: the abnormal low-speed vibration disappears at 0.3 MN/m',
-            {'secondary.stiffness': SEED000_SECONDARY},
-        )
-    )
-    candidates.append(
-        Candidate(
-            'secondary stiffness x0.5',
-            f'half the current {k_sec:.3g} N/m',
-            {'secondary.stiffness': 0.5 * k_sec},
-        )
-    )
-    candidates.append(
-        Candidate(
-            'secondary damping x0.5',
-            f'half the current {c_sec:.3g} N s/m',
-            {'secondary.damping': 0.5 * c_sec},
-        )
-    )
-    candidates.append(
-        Candidate(
-            'secondary damping x2', f'twice the current {c_sec:.3g} N s/m', {'secondary.damping': 2.0 * c_sec}
-        )
-    )
     not_evaluated: list[str] = []
+    if preset.has('secondary.stiffness') and preset.has('secondary.damping'):
+        candidates += _secondary_candidates(preset)
+    else:
+        not_evaluated.append(f'secondary suspension changes: preset {preset.name} has no secondary.* stage')
     if preset.has('absorber.enabled'):
         candidates.append(
             Candidate(

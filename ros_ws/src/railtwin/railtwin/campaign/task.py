@@ -31,7 +31,7 @@ from railtwin.analysis.spectra import dominant
 from railtwin.bag.reader import BagReader
 from railtwin.blocks import NS_PER_S
 from railtwin.cli import analyze_cmd
-from railtwin.dynamics.indices import Direction, sperling_lines
+from railtwin.comfort import Direction, sperling_lines
 from railtwin.errors import RailtwinError
 from railtwin.text import printable
 from railtwin.units import KMH_PER_MPS

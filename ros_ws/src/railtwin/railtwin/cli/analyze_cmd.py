@@ -15,6 +15,7 @@ from collections.abc import Iterator
 from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from railtwin.analysis.config import (
     DEFAULT_TRACK_SPACINGS,
@@ -43,6 +44,9 @@ from railtwin.report.outcome import Outcome, is_synthetic, verdict_lines
 from railtwin.report.plots import PlotInput
 from railtwin.text import printable
 from railtwin.topics import ACCEL_BLOCK_TYPE, ODOMETRY_TYPE, odom_topic, parse_accel_topic
+
+if TYPE_CHECKING:
+    from railtwin.dynamics.nonlinear.route import Route
 
 ORDER = 60
 IMU_TYPE = 'sensor_msgs/msg/Imu'
@@ -86,6 +90,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         default=DetectorConfig().max_track_harmonic,
         metavar='K',
         help='highest harmonic k of a track spacing (lambda = spacing / k); default 3',
+    )
+    p.add_argument(
+        '--route',
+        metavar='FILE',
+        type=Path,
+        help='route file (CSV distance_m,curvature_per_m,cant_rad along the odometry distance) for the '
+        "curve check; default: the --twin preset's route, if it has one",
     )
     p.add_argument('--window', choices=WINDOW_TYPES, default='hann', help='window function of the spectra')
     p.add_argument(
@@ -155,6 +166,7 @@ class _Twin:
     spacings: dict[str, float] = field(default_factory=dict)
     axle_positions: dict[str, float] = field(default_factory=dict)
     description: str = 'none'
+    route: Route | None = None
 
 
 def _from_preset(name: str, overrides: list[str]) -> _Twin:
@@ -173,10 +185,24 @@ def _from_preset(name: str, overrides: list[str]) -> _Twin:
         radius = float(rolling_radius(preset))
         spacings = dict(preset.track_spacings())
         axles = axle_positions(preset)
+        route = None
+        if preset.has('route.radius'):
+            from railtwin.dynamics.nonlinear.route import Route  # noqa: PLC0415  # loads numba
+
+            route = Route.of_preset(preset)
     except (ImportError, AttributeError) as err:
         msg = f'--twin {name}: the dynamics core is not available ({err})'
         raise RailtwinError(msg) from err
-    return _Twin(modes, radius, spacings, axles, f'preset {name}')
+    return _Twin(modes, radius, spacings, axles, f'preset {name}', route)
+
+
+def _route(args: argparse.Namespace, twin: _Twin) -> Route | None:
+    """The route of the curve check: ``--route`` or the twin preset's."""
+    if args.route is None:
+        return twin.route
+    from railtwin.dynamics.nonlinear.route import Route  # noqa: PLC0415  # loads numba
+
+    return Route.from_csv(args.route)
 
 
 def _parse_spacings(items: list[str]) -> dict[str, float]:
@@ -285,6 +311,7 @@ def analyze(args: argparse.Namespace, *, reference: bool = False) -> Analysis:  
         rolling_radius=radius,
         track_spacings=spacings,
         axle_positions=twin.axle_positions,
+        route=_route(args, twin),
     )
     with ExitStack() as stack:
         main = stack.enter_context(BagReader(args.bag))
@@ -353,7 +380,7 @@ def _feed(
             if t >= next_poll:
                 analyzer.poll(t, with_spectra=False)  # the findings are read at the end
                 next_poll += round(POLL_S * NS_PER_S)
-    analyzer.poll(with_spectra=False)
+    analyzer.poll(with_spectra=False, final=True)
 
 
 def _outcome(
@@ -397,6 +424,10 @@ def _outcome(
         notes=tuple(an.notes),
         psd_peaks=peaks.results(*args.psd_band),
         psd_band=(float(args.psd_band[0]), float(args.psd_band[1])),
+        impulses=sorted((e for log in an.impulses.values() for e in log.largest), key=lambda e: e.stamp_ns),
+        impulse_counts={s: log.summary() for s, log in an.impulses.items() if log.count},
+        ride=an.ride.rows(),
+        curve_passes=list(an.curving.passes) if an.curving is not None else [],
     )
 
 

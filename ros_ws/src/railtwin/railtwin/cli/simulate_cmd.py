@@ -11,6 +11,7 @@ import argparse
 import json
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -20,6 +21,7 @@ from railtwin.blocks import sample_stamp_ns
 from railtwin.cli.common import add_json_flag, print_json, print_table
 from railtwin.cli.dynamics_args import add_preset_args, preset_from_args
 from railtwin.cli.progress import progress
+from railtwin.comfort import SperlingWindows
 from railtwin.dynamics import (
     ConstantSpeed,
     RecordedSpeed,
@@ -29,7 +31,6 @@ from railtwin.dynamics import (
 )
 from railtwin.dynamics.coupled import StreamSimulator, simulator_for
 from railtwin.dynamics.excitation import Excitation
-from railtwin.dynamics.indices import SperlingWindows
 from railtwin.dynamics.params import Preset
 from railtwin.dynamics.speed import SpeedProfile
 from railtwin.dynamics.vehicles import NONLINEAR_MODELS
@@ -59,6 +60,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     speed.add_argument('--speed-kmh', type=float, metavar='V', help='constant speed (km/h)')
     speed.add_argument('--speed-profile', metavar='FILE', help='CSV with columns time_s,speed_kmh')
     p.add_argument('--duration', type=float, metavar='S', help='duration (s); default: the profile length')
+    p.add_argument(
+        '--route',
+        metavar='FILE',
+        type=Path,
+        help="route file (CSV distance_m,curvature_per_m,cant_rad) in place of the preset's curve; "
+        'nonlinear presets only (micro_suspended_monorail)',
+    )
     p.add_argument('--out', required=True, metavar='BAG', help='output bag folder (must not exist)')
     p.add_argument(
         '--seed', type=int, default=0, help='seed of the irregularity and the sensor noise (default 0)'
@@ -129,15 +137,21 @@ def _simulator(
 ) -> tuple[StreamSimulator | NonlinearSimulator, list[int], ContactEvents | None]:
     """The simulator of the preset, the tyre elements and the contact-event detector (nonlinear)."""
     if preset.model not in NONLINEAR_MODELS:
+        if args.route is not None:
+            msg = f'--route {args.route}: preset {preset.name} is a vertical model without curves'
+            raise RailtwinError(msg)
         # The straddle preset runs its train and beams as one system, as sim_node does.
         linear = simulator_for(preset, excitation, sample_rate=args.rate, seed=args.seed, wheel_loads=True)
         return linear, [], None
     from railtwin.dynamics.nonlinear import NonlinearSimulator  # noqa: PLC0415  # numba only here
     from railtwin.dynamics.nonlinear.events import ContactEvents  # noqa: PLC0415
     from railtwin.dynamics.nonlinear.presets import build_nonlinear  # noqa: PLC0415
+    from railtwin.dynamics.nonlinear.route import Route  # noqa: PLC0415
     from railtwin.dynamics.nonlinear.system import PacejkaTyre  # noqa: PLC0415
 
-    sim = NonlinearSimulator(build_nonlinear(preset), excitation, sample_rate=args.rate, seed=args.seed)
+    route = Route.from_csv(args.route) if args.route is not None else None
+    model = build_nonlinear(preset, route)
+    sim = NonlinearSimulator(model, excitation, sample_rate=args.rate, seed=args.seed)
     system = sim.model.system
     tyres = [i for i, e in enumerate(system.elements) if isinstance(e, PacejkaTyre)]
     return sim, tyres, ContactEvents(system)
@@ -188,6 +202,7 @@ def run(args: argparse.Namespace) -> int:
         'overrides': {p.key: p.value for p in preset.params.values() if p.overridden},
         'seed': args.seed,
         'excitation': list(excitation.description),
+        'route': str(args.route) if args.route is not None else None,
         'synthetic': True,
     }
     with (
@@ -227,6 +242,7 @@ def run(args: argparse.Namespace) -> int:
         'distance_m': sim.distance,
         'excitation': list(excitation.description),
         'overrides': meta['overrides'],
+        'route': meta['route'],
         'messages': counts,
         'rms_mps2': rms,
         'sperling_wz': {

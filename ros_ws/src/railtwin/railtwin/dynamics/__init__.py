@@ -24,6 +24,7 @@ A ROS node following a measured speed and changing parameters on the fly::
 
 from __future__ import annotations
 
+from railtwin.comfort import rms, sperling, sperling_weight
 from railtwin.dynamics.beam import BeamDeflection
 from railtwin.dynamics.excitation import (
     Excitation,
@@ -33,7 +34,6 @@ from railtwin.dynamics.excitation import (
     WheelOutOfRoundness,
 )
 from railtwin.dynamics.freq import SweepResult, attributable_modes, axle_positions, sweep
-from railtwin.dynamics.indices import rms, sperling, sperling_weight
 from railtwin.dynamics.irregularity import realise
 from railtwin.dynamics.modal import MODE_KINDS, Mode, ModeKind, modal_analysis
 from railtwin.dynamics.model import Dof, Model, OutputPoint

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from railtwin.comfort import Direction, sperling_lines
 from railtwin.dynamics.excitation import Excitation, Harmonics
-from railtwin.dynamics.indices import Direction, sperling_lines
 from railtwin.dynamics.modal import ComplexArray, Mode, modal_analysis, mode_of, state_space
 from railtwin.dynamics.model import FloatArray, Model
 from railtwin.dynamics.params import Preset

@@ -12,15 +12,21 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from railtwin.analysis.compare import ComparisonRow
+from railtwin.analysis.curving import CurvePass
 from railtwin.analysis.detectors import ModeLike
 from railtwin.analysis.findings import Finding
+from railtwin.analysis.impulses import ImpulseEvent
 from railtwin.analysis.results import (
     Table,
     comparison_table,
+    curve_table,
     detections_table,
+    impulse_table,
     psd_peak_table,
     quality_table,
+    ride_table,
 )
+from railtwin.analysis.ride import RideRow
 from railtwin.analysis.rootcause import RootCause
 from railtwin.analysis.verdict import Verdict
 from railtwin.report.fixes import Fix
@@ -59,6 +65,11 @@ class Outcome:
             sample rate overridden at import), one line each.
         psd_peaks: Response PSD main peaks (``--psd-peak``), one row per source and location.
         psd_band: Band of the peak search (Hz).
+        impulses: The blows at the bogies and axle boxes of the largest crest factor (at most
+            ``ImpulseConfig.max_events`` per source), in time order.
+        impulse_counts: Every blow per source, with its locations and axes.
+        ride: Sperling indices of the floor channels by source, axis and speed band.
+        curve_passes: Passes through the curves of the route (empty without a route).
     """
 
     bag: str
@@ -79,14 +90,27 @@ class Outcome:
     notes: Sequence[str] = field(default=())
     psd_peaks: Sequence[Mapping[str, object]] = field(default=())
     psd_band: tuple[float, float] = (0.5, 15.0)
+    impulses: Sequence[ImpulseEvent] = field(default=())
+    impulse_counts: Mapping[str, Mapping[str, object]] = field(default_factory=dict)
+    ride: Sequence[RideRow] = field(default=())
+    curve_passes: Sequence[CurvePass] = field(default=())
 
     def tables(self) -> list[Table]:
-        """Detections, measured vs twin (when there is a twin), PSD peaks (when asked), data quality."""
+        """Detections, twin comparison, PSD peaks, impulses, ride, curves, data quality.
+
+        Detections and data quality always; the others when they have rows.
+        """
         out = [detections_table(self.findings)]
         if self.comparison:
             out.append(comparison_table(self.comparison))
         if self.psd_peaks:
             out.append(psd_peak_table(self.psd_peaks, self.psd_band))
+        if self.impulses:
+            out.append(impulse_table(self.impulses, self.impulse_counts))
+        if self.ride:
+            out.append(ride_table(self.ride))
+        if self.curve_passes:
+            out.append(curve_table(self.curve_passes))
         out.append(quality_table(self.quality, self.resets))
         return out
 
@@ -123,6 +147,42 @@ class Outcome:
             'tables': [t.as_dict() for t in self.tables()],
             'notes': list(self.notes),
             'psd_peaks': [dict(p) for p in self.psd_peaks],
+            'ride': [
+                {
+                    'source': r.source,
+                    'location': r.location,
+                    'axis': r.axis,
+                    'weighting': r.direction,
+                    'speed_low_mps': r.speed_low if math.isfinite(r.speed_low) else None,
+                    'speed_high_mps': r.speed_high if math.isfinite(r.speed_high) else None,
+                    'sperling_mean': r.mean,
+                    'sperling_max': r.max,
+                    'records': r.records,
+                }
+                for r in self.ride
+            ],
+            'curves': [
+                {
+                    'source': p.source,
+                    'curve': p.curve.index,
+                    'radius_m': p.curve.radius,
+                    'direction': p.curve.direction,
+                    'start_m': p.curve.start_m,
+                    'end_m': p.curve.end_m,
+                    'start_s': p.start_ns / 1e9,
+                    'end_s': p.end_ns / 1e9,
+                    'speed_mps': p.speed,
+                    'plane_mps2': p.plane,
+                    'measured_mps2': p.measured,
+                    'ratio': p.ratio if math.isfinite(p.ratio) else None,
+                    'over_limit': p.over_limit,
+                }
+                for p in self.curve_passes
+            ],
+            'impulses': {
+                'counts': {s: dict(c) for s, c in self.impulse_counts.items()},
+                'largest': [e.as_dict() for e in self.impulses],
+            },
         }
 
 

@@ -27,7 +27,7 @@ from railtwin.analysis.engine import Analyzer
 from railtwin.analysis.history import TimeHistory
 from railtwin.analysis.speed import SpeedFrequencyMap
 from railtwin.analysis.verdict import Verdict
-from railtwin.dynamics.indices import sperling_lines
+from railtwin.comfort import sperling_lines
 from railtwin.layout import Layout
 from railtwin.report.figures import F64, PALETTE, Figure, Guide, Heatmap, Line, Panel, Waterfall
 from railtwin.units import KMH_PER_MPS

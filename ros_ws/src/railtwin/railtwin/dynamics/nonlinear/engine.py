@@ -31,6 +31,7 @@ import numpy as np
 from railtwin.dynamics.excitation import Evaluator, Excitation
 from railtwin.dynamics.model import FloatArray, Model, OutputPoint
 from railtwin.dynamics.nonlinear import kernel
+from railtwin.dynamics.nonlinear.route import Route
 from railtwin.dynamics.nonlinear.system import NonlinearSystem
 from railtwin.dynamics.params import Preset
 from railtwin.dynamics.simulate import BlockStream, SimBlock, Speeds
@@ -40,6 +41,9 @@ from railtwin.layout import Axis
 #: Route inputs and body loads of a block: (distance (m), speed (m/s), time (s)) -> inputs
 #: ``[u; u']`` added to the track inputs (N, 2 nu) and generalised forces (N, n).
 LoadFn = Callable[[FloatArray, FloatArray, FloatArray], tuple[FloatArray, FloatArray]]
+#: What the sensors feel beyond the accelerations of the DOFs in the track frame:
+#: (distance (m), speed (m/s), displacements (N, n)) -> (N, n_outputs) added to the outputs (m/s^2).
+FrameFn = Callable[[FloatArray, FloatArray, FloatArray], FloatArray]
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,6 +58,10 @@ class NonlinearModel:
             sweeps; its contacts are the track-input columns, in order).
         outputs: Sensor channels (their points are rows over the DOFs).
         loads: Route inputs and body loads (curve, cant, crosswind), or None.
+        frame: The sensors' share of the moving frame and of gravity (a lateral accelerometer
+            in a curve), or None: the outputs are the DOFs' accelerations alone.
+        route: The route given in place of the preset's own (a route file), kept when the
+            model is rebuilt from a changed preset; None: the preset's ``route.*``.
         courant: Sub-step bound ``h |lambda|_max``.
         notes: Modelling notes.
     """
@@ -64,6 +72,8 @@ class NonlinearModel:
     linear: Model
     outputs: tuple[OutputPoint, ...]
     loads: LoadFn | None = None
+    frame: FrameFn | None = None
+    route: Route | None = None
     courant: float = 1.0
     notes: tuple[str, ...] = field(default=())
 
@@ -210,6 +220,8 @@ class NonlinearSimulator(BlockStream):
             )
             raise RailtwinError(msg)
         y = A @ self._S.T
+        if self._model.frame is not None:
+            y += self._model.frame(s, v, Q)
         self._add_noise(y)
         block = NonlinearBlock(
             self._index,
@@ -276,7 +288,7 @@ class NonlinearSimulator(BlockStream):
         if isinstance(model, Preset):
             from railtwin.dynamics.nonlinear.presets import build_nonlinear  # noqa: PLC0415  # cycle
 
-            model = build_nonlinear(model)
+            model = build_nonlinear(model, self._model.route)
         old = self._model
         if excitation is None:
             evaluators = tuple(e.rebind(model.linear, self._distance) for e in self._evaluators)

@@ -41,7 +41,7 @@ from railtwin.dynamics.nonlinear.system import (
     combine,
 )
 from railtwin.dynamics.params import Preset
-from railtwin.layout import load_layout
+from railtwin.layout import Axis, load_layout
 
 BOGIES = (1, 2)
 AXLES = (1, 2)
@@ -234,7 +234,8 @@ def _mounts(p: Preset, g: _Geometry) -> list[Element]:
     return els
 
 
-def _sensors(p: Preset, g: _Geometry) -> tuple[OutputPoint, ...]:
+def _sensors(p: Preset, g: _Geometry) -> tuple[tuple[OutputPoint, ...], tuple[tuple[str, float], ...]]:
+    """The sensors, and the body and route offset (m ahead of the car centre) of each."""
     layout = load_layout()
     floor_dx = p.value('sensors.floor_offset')
     floor_z = -p.value('sensors.floor_depth') - g.z_c
@@ -263,30 +264,59 @@ def _sensors(p: Preset, g: _Geometry) -> tuple[OutputPoint, ...]:
                 g.z_m - g.z_s,
                 'U-type suspender at the car-body mount (the micro vehicle has no air springs)',
             )
-    outputs = []
+    outputs, places = [], []
+    centre = {'carbody': 0.0, 'suspender': 0.0, 'bogie1': g.bogie_x(1), 'bogie2': g.bogie_x(2)}
     for loc in layout.locations:
         if loc not in points:
             continue
         body, x, y, z, text = points[loc]
-        if layout.find(loc, 'y') is not None:
-            outputs.append(OutputPoint(loc, 'y', lateral(body, x, y, z), text))
-        if layout.find(loc, 'z') is not None:
-            outputs.append(OutputPoint(loc, 'z', vertical(body, x, y), text))
-    return tuple(outputs)
+        rows: tuple[tuple[Axis, Point], ...] = (('y', lateral(body, x, y, z)), ('z', vertical(body, x, y)))
+        for axis, row in rows:
+            if layout.find(loc, axis) is not None:
+                outputs.append(OutputPoint(loc, axis, row, text))
+                places.append((body, centre[body] + x))
+    return tuple(outputs), tuple(places)
 
 
-def _route(p: Preset) -> Route:
-    radius = p.value('route.radius')
-    if radius <= 0.0:
-        return Route.straight()
-    return Route.curve(
-        radius=radius,
-        direction=p.text('route.direction'),
-        start=p.value('route.start'),
-        transition=p.value('route.transition'),
-        length=p.value('route.arc_length'),
-        cant=p.value('route.cant'),
-    )
+class _Frame:
+    """What a lateral accelerometer feels beyond its point's acceleration in the track frame.
+
+    The DOFs are measured in the track frame (tangent and cant at each body's place), which
+    turns with the curve; an accelerometer measures the specific force in its own axes, the
+    body's rolled by ``theta`` (the body's roll DOF) on the cant ``phi``. Its lateral reading
+    is, to first order in ``theta``, the point's acceleration in the track frame plus
+
+        V^2 kappa cos(phi) + g sin(phi) + g theta cos(phi)
+
+    (the frame's centripetal acceleration and the share of gravity the cant and the roll tip
+    into the sensor's y axis), with ``kappa`` and ``phi`` at the sensor's place along the route.
+    The vertical outputs stay the dynamic acceleration (gravity and the curve's vertical share
+    are left out, as an AC-coupled sensor records them); the lateral ones carry the quasi-static
+    part, as a DC-coupled sensor does, which is what the analysis's curve check reads.
+    """
+
+    def __init__(
+        self,
+        system: NonlinearSystem,
+        route: Route,
+        outputs: tuple[OutputPoint, ...],
+        places: tuple[tuple[str, float], ...],
+    ) -> None:
+        names = system.dof_names
+        self.route = route
+        self.n_outputs = len(outputs)
+        self.lateral = tuple(
+            (i, x, names.index(f'{body}.roll'))
+            for i, (o, (body, x)) in enumerate(zip(outputs, places, strict=True))
+            if o.axis == 'y'
+        )
+
+    def __call__(self, s: FloatArray, v: FloatArray, q: FloatArray) -> FloatArray:
+        out = np.zeros((s.size, self.n_outputs))
+        for i, x, roll in self.lateral:
+            k, _, phi, _ = self.route.at(s + x)
+            out[:, i] = v * v * k * np.cos(phi) + G0 * np.sin(phi) + G0 * q[:, roll] * np.cos(phi)
+        return out
 
 
 def _wind(p: Preset) -> Crosswind:
@@ -347,8 +377,11 @@ class _Drive:
         return W, F
 
 
-def build_micro_suspended(preset: Preset) -> NonlinearModel:
-    """The nonlinear model of seed 003's vehicle, with its linearisation at ``route.speed_ref``."""
+def build_micro_suspended(preset: Preset, route: Route | None = None) -> NonlinearModel:
+    """The nonlinear model of seed 003's vehicle, with its linearisation at ``route.speed_ref``.
+
+    ``route``: the route it runs (default: the preset's ``route.*`` curve).
+    """
     g = _geometry(preset)
     dofs = _dofs(preset)
     # Drawn tyre compression: each driving wheel carries an eighth of the weight (the design
@@ -362,7 +395,7 @@ def build_micro_suspended(preset: Preset) -> NonlinearModel:
     elements += _mounts(preset, g)
     # Joints and mounts carry the weight below them at the drawn position (preloads).
     system = NonlinearSystem.with_gravity(dofs, _with_preloads(dofs, elements), _N_INPUTS)
-    outputs = _sensors(preset, g)
+    outputs, places = _sensors(preset, g)
     inputs = [
         TrackInput(
             f'bogie{j}.wheel{k}{side}', g.bogie_x(j) + g.axle_dx(k), sy * g.w, f'bogie{j}.wheel{k}{side}'
@@ -381,8 +414,10 @@ def build_micro_suspended(preset: Preset) -> NonlinearModel:
         rolling_radius=g.r - tyre_s0,
         notes=('linearised about the static equilibrium on straight track',),
     )
-    drive = _Drive(system, _route(preset), _wind(preset), g)
-    return NonlinearModel(preset.name, preset, system, linear, outputs, loads=drive)
+    runs = route or Route.of_preset(preset) or Route.straight()
+    drive = _Drive(system, runs, _wind(preset), g)
+    frame = _Frame(system, runs, outputs, places)
+    return NonlinearModel(preset.name, preset, system, linear, outputs, loads=drive, frame=frame, route=route)
 
 
 def _with_preloads(dofs: list[Dof], elements: list[Element]) -> list[Element]:

@@ -33,11 +33,15 @@ import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from railtwin.dynamics.model import FloatArray
 from railtwin.errors import PresetError
+
+if TYPE_CHECKING:
+    from railtwin.dynamics.params import Preset
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,6 +116,26 @@ class Route:
             np.array([0.0, k, k, 0.0]),
             np.array([0.0, phi, phi, 0.0]),
             f'curve R {radius:g} m {direction}',
+        )
+
+    @classmethod
+    def of_preset(cls, preset: Preset) -> Route | None:
+        """The one-curve route of a preset's ``route.*`` parameters; None if it has none.
+
+        A radius of 0 is straight track.
+        """
+        if not preset.has('route.radius'):
+            return None
+        radius = preset.value('route.radius')
+        if radius <= 0.0:
+            return cls.straight()
+        return cls.curve(
+            radius=radius,
+            direction=preset.text('route.direction'),
+            start=preset.value('route.start'),
+            transition=preset.value('route.transition'),
+            length=preset.value('route.arc_length'),
+            cant=preset.value('route.cant'),
         )
 
     @classmethod

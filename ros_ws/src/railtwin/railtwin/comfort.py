@@ -1,5 +1,7 @@
 """Ride indices: RMS per channel and the Sperling index Wz.
 
+Shared by the dynamics (simulated ride) and the analysis (measured ride), so it imports neither.
+
 Sperling (seed 003 eq. 5, the usual weighting), f in Hz, a in cm/s^2:
 ``B_h(f) = 0.737 sqrt((1.911 f^2 + (0.25 f^2)^2) / ((1 - 0.277 f^2)^2 + (1.563 f - 0.0368 f^3)^2))``
 (lateral), ``B_v(f) = B_h(f) / 1.25`` (vertical). One line of amplitude ``a_i`` (peak) has
@@ -20,14 +22,15 @@ Scale: 1 just noticeable, 2.5 pronounced, 3 strong but tolerable, 3.5 unpleasant
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 
-from railtwin.dynamics.model import FloatArray
 from railtwin.errors import RailtwinError
 
 Direction = Literal['vertical', 'lateral']
+FloatArray = npt.NDArray[np.floating[Any]]
 _CM = 100.0
 _EXPONENT = 0.1
 

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from railtwin.dynamics import rms, sperling, sperling_weight
-from railtwin.dynamics.indices import SperlingWindows, sperling_lines
+from railtwin.comfort import SperlingWindows, rms, sperling, sperling_lines, sperling_weight
 
 FS = 2000.0
 
