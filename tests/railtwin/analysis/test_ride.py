@@ -73,8 +73,9 @@ def test_a_vertical_and_a_lateral_line_give_the_hand_computed_indices() -> None:
     assert rows['y'].mean == pytest.approx(_hand_wz(0.5, 2.0, lateral=True), rel=0.01)
     assert rows['z'].direction == 'vertical'
     assert rows['y'].direction == 'lateral'
-    band = 5 / 3.6
-    assert rows['z'].speed_low == pytest.approx(math.floor(10.0 / band) * band)
+    band = 5 / 3.6  # centred on the multiples of 5 km/h, as the comparison's bands
+    assert rows['z'].speed_low == pytest.approx((round(10.0 / band) - 0.5) * band)
+    assert rows['z'].speed_high == pytest.approx((round(10.0 / band) + 0.5) * band)
 
 
 def test_records_are_filed_by_their_mean_speed() -> None:

@@ -409,11 +409,7 @@ def ride_table(rows: Sequence[RideRow]) -> Table:
         m, t = by_source.get('measured'), by_source.get('sim')
         any_row = m or t
         assert any_row is not None
-        speed = (
-            f'{low * KMH_PER_MPS:.0f}-{any_row.speed_high * KMH_PER_MPS:.0f}'
-            if math.isfinite(low)
-            else 'no odometry'
-        )
+        speed = speed_band_label(low, any_row.speed_high)  # as the comparison labels its bands
         out.append(
             Row(
                 {

@@ -11,9 +11,10 @@ frequency (0.5 Hz) and is the evaluation interval of EN 12299's comfort indices.
 that spans a gap or a restart of its stream is dropped, not padded.
 
 Each record is filed under the speed band of its mean speed (the comparison's bands,
-``AnalysisConfig.compare_speed_band``), so that measured and twin are compared where they ran at
-the same speed; a record without odometry is filed under no speed (NaN). Memory is fixed: a
-count, a sum and a maximum per (source, location, axis, speed band).
+``AnalysisConfig.compare_speed_band`` wide and centred on its multiples), so that measured
+and twin are compared where they ran at the same speed; a record without odometry is filed
+under no speed (NaN). Memory is fixed: a count, a sum and a maximum per (source, location,
+axis, speed band).
 """
 
 from __future__ import annotations
@@ -139,7 +140,7 @@ class RideIndex:
             return
         for start_ns, end_ns, x in rec.push(block):
             v = speed.over(start_ns, end_ns).mean
-            band = math.floor(v / self.speed_band) if math.isfinite(v) else -1
+            band = math.floor(v / self.speed_band + 0.5) if math.isfinite(v) else -1  # as the comparison
             for column, axis in enumerate(rec.axes):
                 samples = x[:, column]
                 if not np.all(np.isfinite(samples)):
@@ -160,14 +161,15 @@ class RideIndex:
         """Every (source, location, axis, speed band) with a record, ordered by location, axis, speed."""
         out = []
         for (source, location, axis, band), c in self._cells.items():
-            low = band * self.speed_band if band >= 0 else math.nan
+            low = max(0.0, (band - 0.5) * self.speed_band) if band >= 0 else math.nan
+            high = (band + 0.5) * self.speed_band if band >= 0 else math.nan
             out.append(
                 RideRow(
                     source,
                     location,
                     axis,
                     low,
-                    low + self.speed_band,
+                    high,
                     c.total / c.records,
                     c.largest,
                     c.records,
