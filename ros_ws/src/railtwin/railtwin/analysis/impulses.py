@@ -43,6 +43,8 @@ from railtwin.blocks import AccelBlock
 from railtwin.errors import RailtwinError
 
 NS_PER_S = 1_000_000_000
+#: Data scanned at a time (s): blocks are held until then (see ``ImpulseWatch.push``).
+SCAN_S = 0.5
 #: Slower streams are not searched: a blow of a few milliseconds falls between their samples.
 MIN_RATE_HZ = 200.0
 
@@ -151,12 +153,15 @@ class ImpulseWatch:
         self._next_index = -1
         self._origin = (0, 0)  # (sample index, stamp ns) of the stream's time base
         self._sos: npt.NDArray[np.float64] = np.zeros((1, 6))
-        self._zi: npt.NDArray[np.float64] = np.zeros((1, 2, 0))
+        self._zi: npt.NDArray[np.float64] = np.zeros((2, 0))
         self._ms: npt.NDArray[np.float64] = np.zeros(0)
         self._last: npt.NDArray[np.float64] = np.zeros(0)  # last finite sample per channel
         self._learnt = 0  # background samples learnt since the start
         self._warmup = 1  # samples of background_s
         self._merge = 1  # samples of merge_s
+        self._chunk = 1  # samples of SCAN_S
+        self._blocks: list[npt.NDArray[np.float32]] = []  # held until SCAN_S of data
+        self._held_samples = 0
 
     def restart(self) -> None:
         """Start again at the next block.
@@ -167,7 +172,11 @@ class ImpulseWatch:
         self._next_index = -1
 
     def push(self, block: AccelBlock) -> list[ImpulseEvent]:
-        """Scan one block; returns the events that ended (``merge_s`` without a flag) in it."""
+        """Take one block; returns the events that ended (``merge_s`` without a flag) so far.
+
+        Blocks are scanned ``SCAN_S`` of data at a time: most of the cost of a small block is
+        per call, so an event is reported up to that much later.
+        """
         n, columns = block.samples.shape
         if n == 0 or columns == 0:
             return []
@@ -177,37 +186,61 @@ class ImpulseWatch:
             or block.channels != self._channels
             or block.first_sample_index != self._next_index
         ):
+            ended += self._scan()  # what is held belongs to the stream before the break
             if self._open is not None:
                 ended.append(self._event(self._open))
             self._start(block)
         self._next_index = block.first_sample_index + n
-        x = self._held(np.asarray(block.samples, dtype=np.float64))
+        self._blocks.append(block.samples)
+        self._held_samples += n
+        if self._held_samples >= self._chunk:
+            ended += self._scan()
+        return ended
+
+    def _scan(self) -> list[ImpulseEvent]:
+        """Search the blocks held for blows and learn the background from them."""
+        if not self._blocks:
+            return []
+        first_index = self._next_index - self._held_samples
+        x = self._held(np.concatenate(self._blocks).astype(np.float64))
+        self._blocks, self._held_samples = [], 0
+        b, a = self._sos[0, :3], self._sos[0, 3:]
         if self._learnt == 0:  # the filter as if the first sample had always been there
-            self._zi = signal.sosfilt_zi(self._sos)[:, :, None] * x[0][None, None, :]
-        y, self._zi = signal.sosfilt(self._sos, x, axis=0, zi=self._zi)
+            self._zi = signal.lfilter_zi(b, a)[:, None] * x[0][None, :]
+        # One second-order section: lfilter runs it as sosfilt would, at less per-call cost.
+        y, self._zi = signal.lfilter(b, a, x, axis=0, zi=self._zi)
         cfg = self.config
         sigma = np.sqrt(self._ms)
         armed = self._learnt >= self._warmup
         level = np.maximum(cfg.crest * sigma, cfg.min_peak)
         flags = np.abs(y) > level if armed else np.zeros(y.shape, dtype=bool)
         rows = np.flatnonzero(flags.any(axis=1))
-        ended += self._group(block.first_sample_index, y, sigma, rows)
-        # The background from what was not flagged (merge_s around a flag left out too).
-        hits = np.zeros(n + 1, dtype=np.int64)
-        hits[rows + 1] = 1
-        hits = np.cumsum(hits)
-        i = np.arange(n)
-        quiet = hits[np.minimum(n, i + self._merge + 1)] == hits[np.maximum(0, i - self._merge)]
-        if quiet.any():
-            ms = np.mean(np.square(y[quiet]), axis=0)
-            alpha = min(1.0, int(quiet.sum()) / self._warmup)
-            self._ms = ms if self._learnt == 0 else (1.0 - alpha) * self._ms + alpha * ms
-            self._learnt += int(quiet.sum())
-        self.flagged_samples += int(flags.sum())
+        ended: list[ImpulseEvent] = []
+        if rows.size:
+            ended += self._group(first_index, y, sigma, rows)
+            self.flagged_samples += int(flags.sum())
+        self._learn(y, rows)
         if self._open is not None and self._next_index - 1 - self._open.last > self._merge:
             ended.append(self._event(self._open))
             self._open = None
         return ended
+
+    def _learn(self, y: npt.NDArray[np.float64], rows: npt.NDArray[np.intp]) -> None:
+        """Update the background from the samples not flagged (and not within merge_s of one)."""
+        n = y.shape[0]
+        if rows.size:
+            hits = np.zeros(n + 1, dtype=np.int64)
+            hits[rows + 1] = 1
+            hits = np.cumsum(hits)
+            i = np.arange(n)
+            quiet = hits[np.minimum(n, i + self._merge + 1)] == hits[np.maximum(0, i - self._merge)]
+            y = y[quiet]
+        if not y.shape[0]:
+            return
+        ms = np.einsum('ij,ij->j', y, y) / y.shape[0]
+        alpha = min(1.0, y.shape[0] / self._warmup)
+        self._ms = ms if self._learnt == 0 else (1.0 - alpha) * self._ms + alpha * ms
+        self._learnt += y.shape[0]
 
     def _held(self, x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         """The samples with every non-finite one replaced by the channel's last finite value.
@@ -225,11 +258,11 @@ class ImpulseWatch:
         return x
 
     def finish(self) -> list[ImpulseEvent]:
-        """The event still open at the end of the stream."""
-        if self._open is None:
-            return []
-        out = [self._event(self._open)]
-        self._open = None
+        """The events still held or open at the end of the stream."""
+        out = self._scan()
+        if self._open is not None:
+            out.append(self._event(self._open))
+            self._open = None
         return out
 
     def _start(self, block: AccelBlock) -> None:
@@ -244,12 +277,13 @@ class ImpulseWatch:
         self._channels = block.channels
         self._axes = tuple(str(a) for a in block.axes)
         self._sos = signal.butter(2, cfg.highpass_hz, 'highpass', fs=fs, output='sos')
-        self._zi = np.zeros((self._sos.shape[0], 2, len(block.channels)))
+        self._zi = np.zeros((2, len(block.channels)))
         self._ms = np.zeros(len(block.channels))
         self._last = np.zeros(len(block.channels))
         self._learnt = 0
         self._warmup = max(1, round(cfg.background_s * fs))
         self._merge = max(1, round(cfg.merge_s * fs))
+        self._chunk = max(1, round(SCAN_S * fs))
         self._origin = (block.first_sample_index, block.stamp_ns)
         self._open = None
 
@@ -316,18 +350,18 @@ class ImpulseLog:
     """The impulses of one source: the locations' events grouped into blows, located, counted.
 
     One blow reaches every sensor of the car within a few milliseconds, and each location's
-    watch reports it when its own stream has run ``merge_s`` past it, so the events of one
-    blow arrive up to a block apart. :meth:`add` holds them; :meth:`take` groups what is older
-    than ``hold_s`` of data: events closer than ``merge_s`` are one blow, reported as the event
-    of the location where it stood out most (largest crest) with every location in
-    ``seen_at``, its distance and speed from the odometry.
+    watch reports it when it scans its own stream past it (``SCAN_S`` at a time), so the
+    events of one blow arrive up to ``SCAN_S`` apart. :meth:`add` holds them; :meth:`take`
+    groups what is older than ``hold_s`` of data: events closer than ``merge_s`` are one blow,
+    reported as the event of the location where it stood out most (largest crest) with every
+    location in ``seen_at``, its distance and speed from the odometry.
 
     Args:
         config: Thresholds (``merge_s``, ``max_events``).
         hold_s: Data time an event waits for the other locations' events of its blow (s).
     """
 
-    def __init__(self, config: ImpulseConfig, hold_s: float = 0.5) -> None:
+    def __init__(self, config: ImpulseConfig, hold_s: float = 2 * SCAN_S) -> None:
         self.config = config
         self.hold_ns = round(hold_s * NS_PER_S)
         self.count = 0
