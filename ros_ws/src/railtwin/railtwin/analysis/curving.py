@@ -121,6 +121,24 @@ class CurvePass:
         """The measured mean exceeds ``LATERAL_LIMIT``."""
         return abs(self.measured) > LATERAL_LIMIT
 
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready fields (a ratio near the balance speed as None)."""
+        return {
+            'source': self.source,
+            'curve': self.curve.index,
+            'radius_m': self.curve.radius,
+            'direction': self.curve.direction,
+            'start_m': self.curve.start_m,
+            'end_m': self.curve.end_m,
+            'start_s': self.start_ns / NS_PER_S,
+            'end_s': self.end_ns / NS_PER_S,
+            'speed_mps': self.speed,
+            'plane_mps2': self.plane,
+            'measured_mps2': self.measured,
+            'ratio': self.ratio if math.isfinite(self.ratio) else None,
+            'over_limit': self.over_limit,
+        }
+
     def sentence(self) -> str:
         """One line for people."""
         c = self.curve
@@ -134,13 +152,12 @@ class CurvePass:
 
 def curves_of(route: Route) -> list[Curve]:
     """The full-curvature parts of a route's curves, in route order."""
-    d, k, phi = route.distance, route.curvature, route.cant
+    d = route.distance
     if d.size < 2:  # noqa: PLR2004  # one point: constant, no curve with an extent
         return []
     # Sample finely enough to find each segment's share (routes are linear between points).
     s = np.unique(np.concatenate([d, np.linspace(d[0], d[-1], 20 * d.size)]))
-    ks = np.interp(s, d, k)
-    phis = np.interp(s, d, phi)
+    ks, _, phis, _ = route.at(s)
     curved = np.abs(ks) >= MIN_CURVATURE
     out: list[Curve] = []
     edges = np.flatnonzero(np.diff(np.r_[0, curved.astype(np.int8), 0]))
@@ -177,7 +194,6 @@ class CurveCheck:
         #: The latest passes (bounded: a looping replay passes the same curves again and again).
         self.passes: deque[CurvePass] = deque(maxlen=MAX_PASSES)
         self._open: dict[str, _Open] = {}
-        self._column: dict[str, int | None] = {}
 
     def push(self, source: str, block: AccelBlock, speed: SpeedTrack) -> list[CurvePass]:
         """Take one block of ``floor/mid``; returns the passes that ended with it."""

@@ -145,7 +145,6 @@ class ImpulseWatch:
         self.location = location
         self.config = config or ImpulseConfig()
         self.config.check()
-        self.flagged_samples = 0
         self._rate = 0.0
         self._channels: tuple[int, ...] = ()
         self._axes: tuple[str, ...] = ()
@@ -162,14 +161,6 @@ class ImpulseWatch:
         self._chunk = 1  # samples of SCAN_S
         self._blocks: list[npt.NDArray[np.float32]] = []  # held until SCAN_S of data
         self._held_samples = 0
-
-    def restart(self) -> None:
-        """Start again at the next block.
-
-        The open event is reported, filter and background are learnt anew; a gap, a jump back
-        or a new channel set does the same by itself.
-        """
-        self._next_index = -1
 
     def push(self, block: AccelBlock) -> list[ImpulseEvent]:
         """Take one block; returns the events that ended (``merge_s`` without a flag) so far.
@@ -218,7 +209,6 @@ class ImpulseWatch:
         ended: list[ImpulseEvent] = []
         if rows.size:
             ended += self._group(first_index, y, sigma, rows)
-            self.flagged_samples += int(flags.sum())
         self._learn(y, rows)
         if self._open is not None and self._next_index - 1 - self._open.last > self._merge:
             ended.append(self._event(self._open))

@@ -71,6 +71,20 @@ class RideRow:
         """The weighting of the axis."""
         return WEIGHTING[self.axis]
 
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready fields (a missing speed as None)."""
+        return {
+            'source': self.source,
+            'location': self.location,
+            'axis': self.axis,
+            'weighting': self.direction,
+            'speed_low_mps': self.speed_low if math.isfinite(self.speed_low) else None,
+            'speed_high_mps': self.speed_high if math.isfinite(self.speed_high) else None,
+            'sperling_mean': self.mean,
+            'sperling_max': self.max,
+            'records': self.records,
+        }
+
 
 class _Recorder:
     """One floor stream's record in progress."""

@@ -147,38 +147,8 @@ class Outcome:
             'tables': [t.as_dict() for t in self.tables()],
             'notes': list(self.notes),
             'psd_peaks': [dict(p) for p in self.psd_peaks],
-            'ride': [
-                {
-                    'source': r.source,
-                    'location': r.location,
-                    'axis': r.axis,
-                    'weighting': r.direction,
-                    'speed_low_mps': r.speed_low if math.isfinite(r.speed_low) else None,
-                    'speed_high_mps': r.speed_high if math.isfinite(r.speed_high) else None,
-                    'sperling_mean': r.mean,
-                    'sperling_max': r.max,
-                    'records': r.records,
-                }
-                for r in self.ride
-            ],
-            'curves': [
-                {
-                    'source': p.source,
-                    'curve': p.curve.index,
-                    'radius_m': p.curve.radius,
-                    'direction': p.curve.direction,
-                    'start_m': p.curve.start_m,
-                    'end_m': p.curve.end_m,
-                    'start_s': p.start_ns / 1e9,
-                    'end_s': p.end_ns / 1e9,
-                    'speed_mps': p.speed,
-                    'plane_mps2': p.plane,
-                    'measured_mps2': p.measured,
-                    'ratio': p.ratio if math.isfinite(p.ratio) else None,
-                    'over_limit': p.over_limit,
-                }
-                for p in self.curve_passes
-            ],
+            'ride': [r.as_dict() for r in self.ride],
+            'curves': [p.as_dict() for p in self.curve_passes],
             'impulses': {
                 'counts': {s: dict(c) for s, c in self.impulse_counts.items()},
                 'largest': [e.as_dict() for e in self.impulses],
