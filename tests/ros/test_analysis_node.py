@@ -163,7 +163,13 @@ def test_the_blows_of_a_tight_curve_are_published_where_they_happened(
     ros.start('railtwin_analysis', 'analysis_node', use_sim_time=True, sources=['sim'])
     replay = start_replay(ros, bag, rate=4.0, wait_for_subscribers=['/sim/odom'])
     spin_until(client, lambda: replay.poll() is not None, 60.0)
-    spin_for(client, 1.5)
+
+    def counted() -> int:
+        last = {kv.key: kv.value for kv in statuses[-1].values} if statuses else {}
+        return int(last.get('count', -1))
+
+    # The last blows and the status that counts them arrive after the replay ends: wait for both.
+    spin_until(client, lambda: bool(blows) and counted() == len(blows), 20.0)
     assert replay.returncode == 0
     assert blows, 'no blow published'
     for b in blows:
@@ -177,5 +183,4 @@ def test_the_blows_of_a_tight_curve_are_published_where_they_happened(
     assert any(b.axis == 'y' for b in blows)  # guide and stable wheels strike sideways
     warned = [s for s in statuses if s.level == DiagnosticStatus.WARN]
     assert warned, 'the impulse status never warned'
-    counts = {kv.key: kv.value for kv in statuses[-1].values}
-    assert int(counts['count']) == len(blows)
+    assert counted() == len(blows)
