@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import math
+import re
 import signal
 import subprocess
 from pathlib import Path
@@ -270,15 +271,13 @@ def test_replay_loop_restarts_the_twin_cleanly(ros: RosRun, client: Node) -> Non
     topic = '/sim/floor/mid/accel'
     # No silence timeout on the monitor: a twin that cannot keep up at 4x on a loaded machine
     # is silent for seconds at a time (each loop restarts it before it caught up), which is
-    # not what this test is about. The monitor is stopped by a signal and prints its summary.
-    monitor = ros.start('railtwin_ros', 'topic_monitor', topics=[topic], quiet=True)
+    # not what this test is about. The monitor prints its block count once a second (stderr)
+    # and is stopped by a signal once it has taken in every block the client saw.
+    monitor = ros.start('railtwin_ros', 'topic_monitor', topics=[topic])
     # The monitor must see the first loop: the replay waits for the twin only.
     assert spin_until(client, lambda: client.count_subscribers(topic) >= 1, 60.0)
-    ros.start('railtwin_sim', 'sim_node', use_sim_time=True)
+    sim = ros.start('railtwin_sim', 'sim_node', use_sim_time=True)
     replay = start_replay(ros, rate=4.0, start_offset=146.0, loop=True)
-    # Stop after the client has seen the twin restart four times (index back to 0); the
-    # monitor, a process of its own, must have seen at least three of them by then (the last
-    # one may still be in flight to it).
     firsts: list[int] = []
 
     def on_block(m: AccelBlock) -> None:
@@ -290,11 +289,27 @@ def test_replay_loop_restarts_the_twin_cleanly(ros: RosRun, client: Node) -> Non
     assert spin_until(client, lambda: firsts[1:].count(0) >= 4)
     replay.send_signal(signal.SIGINT)
     ros.finish(replay)
+    sim.send_signal(signal.SIGINT)
+    ros.finish(sim)
+    spin_until(client, lambda: False, 1.0)  # the blocks still in flight to the client
+    # The monitor subscribed before the client and drains its queue at its own pace (a CI run
+    # stopped it after 33 blocks when the client had four loops): wait for its count.
+    seen = len(firsts)
+    assert spin_until(client, lambda: _monitor_blocks(ros.output(monitor)) >= seen, 60.0), (
+        seen,
+        ros.output(monitor)[-500:],
+    )
     monitor.send_signal(signal.SIGINT)
     counts = last_json(ros.finish(monitor))['topics'][topic]
-    assert counts['restarts'] >= 3, (counts, firsts)
+    assert counts['restarts'] >= firsts[1:].count(0), (counts, firsts)
     assert counts['lost_samples'] == 0
     assert counts['repeated_blocks'] == 0
+
+
+def _monitor_blocks(text: str) -> int:
+    """The block count of the monitor's last status line (0 before its first)."""
+    counts = re.findall(r'\[topic_monitor\] \d+ topics, (\d+) blocks', text)
+    return int(counts[-1]) if counts else 0
 
 
 @pytest.mark.ros
