@@ -119,7 +119,7 @@ def _straddle(s: dict[str, Any]) -> list[str]:
     peaks = ', '.join(f'{v:g} MiB at {k.split("_")[0]} s' for k, v in mem.items())
     return [
         (
-            f'| coupled straddle train (4 cars, spans in the state) at 43 km/h, 13 locations at 2 kHz | '
+            f'| coupled straddle train (4 cars, spans in the state) at 43 km/h, 13 locations (y and z) at 2 kHz | '
             f'{st["realtime_factor_cpu"]:g}x real time (CPU), {st["realtime_factor_wall"]:g}x wall; memory peak {peaks} | '
             f'>= {s["target_real_time_factor"]:g}x, memory flat | {ivp["solver"]} on the same equations: {ivp["speed_up"]:g}x '
             f'slower, deviation {ivp["max_deviation_rel_peak"]:.1e} of the peak (span {ivp["simulated_s"]:g} s) |'

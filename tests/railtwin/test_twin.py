@@ -127,7 +127,7 @@ def test_the_straddle_twin_runs_its_train_and_beams_as_one_system() -> None:
     now = clock.stamp(4000)
     blocks = [twin.step(slot, np.full(slot.times_s.size, speed)).blocks for slot in clock.due(now)]
     assert isinstance(twin._sim, CoupledSimulator)
-    frame = np.concatenate([b['bogie1/frame'].samples[:, 0] for b in blocks])
+    frame = np.concatenate([b['bogie1/frame'].samples[:, b['bogie1/frame'].axes.index('z')] for b in blocks])
     # The same stream as the core's coupled simulator in one block (float32 on the wire).
     ref = CoupledSimulator.from_preset(load_preset('straddle_monorail'), seed=0).step(4000, speed)
     np.testing.assert_allclose(frame, ref.series('bogie1/frame'), rtol=1e-5, atol=1e-6)

@@ -89,8 +89,9 @@ def test_the_straddle_preset_runs_the_coupled_train_through_sim_node(ros: RosRun
     _stop_recorder(ros, recorder, bag, tmp_path, {'/sim/bogie1/frame/accel': 20})
     with BagReader(bag) as reader:
         frame = [b for t, b in reader.blocks(['/sim/bogie1/frame/accel'])]
-    samples = np.concatenate([b.samples[:, 0] for b in frame])
+    samples = np.concatenate([b.samples[:, b.axes.index('z')] for b in frame])
     assert samples.size == 4000
+    assert all(b.axes == ('y', 'z') for b in frame)  # the lateral plane is modelled, x is not
     assert [b.first_sample_index for b in frame] == list(range(0, 4000, 200))
     # The node streams the core's coupled train-beam simulation of the preset.
     ref = CoupledSimulator.from_preset(load_preset('straddle_monorail'), seed=0).step(4000, kmh_to_mps(43))

@@ -76,7 +76,7 @@ def test_sweep_json_rows(capsys: pytest.CaptureFixture[str]) -> None:
 def test_sweep_refuses_bad_speeds_and_unmodelled_channels(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(['sweep', 'suspended_monorail', '--speeds', '10:5:1']) == 2
     assert 'need 0 < START <= STOP' in capsys.readouterr().err
-    assert main(['sweep', 'straddle_monorail', '--speeds', '10:20:5', '--axis', 'y']) == 2
+    assert main(['sweep', 'high_speed_slab_track', '--speeds', '10:20:5', '--axis', 'y']) == 2
     assert 'does not predict floor/mid y' in capsys.readouterr().err
     assert main(['sweep', 'suspended_monorail', '--speeds', '10:20:5', '--axis', 'x']) == 2
     assert 'does not predict floor/mid x' in capsys.readouterr().err

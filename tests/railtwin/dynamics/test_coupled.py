@@ -31,13 +31,18 @@ def _run(
     return sim, sim.step(n, speed).accel
 
 
-def test_the_train_is_four_cars_with_every_tyre_pair_one_contact() -> None:
+def test_the_train_is_four_cars_on_tyres_and_guide_wheels() -> None:
     system = CoupledSystem.of(_preset())
-    assert system.n_dofs == 4 * 6
-    assert system.x.size == 4 * 4  # 4 axles per car; left and right tyre merged
+    assert system.n_dofs == 4 * 15  # body and bogies in bounce, pitch, sway, roll, yaw
+    # 8 tyres per car on the beam (left and right apart: the bogie's roll moves them
+    # oppositely); 6 guide and stabilising positions per car off it, unloaded (their
+    # preloads cancel in pairs).
+    assert system.on_beam.sum() == 4 * 8
+    assert (~system.on_beam).sum() == 4 * 6
+    assert np.all(system.P[~system.on_beam] == 0.0)
     assert system.P.sum() == pytest.approx(4 * (25800 + 2 * 5600) * 9.80665)
     # An axle (two tyres) carries 9.25 t: within the 11 t of Hitachi's large type (Chongqing 2/3).
-    assert system.P.max() / 9.80665 == pytest.approx(9250.0)
+    assert 2 * system.P.max() / 9.80665 == pytest.approx(9250.0)
     # 56 m of tyres on 22 m spans: at most four spans loaded at once.
     assert system.n_slots == 4
     assert {o.location for o in system.model.outputs} >= {'bogie1/frame', 'floor/mid'}
@@ -51,11 +56,12 @@ def test_rk4_stream_matches_solve_ivp_on_the_same_equations_across_a_span_entry(
     system = sim.system
     s0 = sim.distance
     n = 600  # 0.3 s: the leading tyre enters a new span (x = 20.55 m reaches 22 m at 0.12 s)
-    top = math.floor((s0 + system.x.max()) / 22.0)
-    assert math.floor((s0 + V * n / 2000 + system.x.max()) / 22.0) == top + 1
+    tyres = system.x[system.on_beam]
+    top = math.floor((s0 + tyres.max()) / 22.0)
+    assert math.floor((s0 + V * n / 2000 + tyres.max()) / 22.0) == top + 1
     problem = sim.reference_problem(n, V)
     spans = (problem.x0.size - 2 * system.n_dofs) // (2 * system.n_modes)
-    assert spans == top + 2 - math.floor((s0 + system.x.min()) / 22.0)  # the entered span too
+    assert spans == top + 2 - math.floor((s0 + tyres.min()) / 22.0)  # the entered span too
     block = sim.step(n, V)
     ts = problem.t
     sol = solve_ivp(
@@ -249,7 +255,7 @@ def test_tyre_loads_balance_the_train_newton_at_every_sample() -> None:
     sim.step(2, V)
     block = sim.step(1000, V)
     assert block.wheel_load is not None
-    assert block.wheel_load.shape == (1000, 4 * 8)
+    assert block.wheel_load.shape == (1000, 4 * 8)  # the running tyres only
     system = sim.system
     # Sum of the tyre loads - weight = sum of m a over the train's vertical translations.
     z = np.array([d.axis == 'z' for d in system.model.dofs])

@@ -34,6 +34,7 @@ UNIT_OF = {
     'target_frequency': 'Hz', 'radius': 'm', 'amplitude': 'm', 'spacing': 'm', 'length': 'm',
     'span': 'm', 'wheel_base': 'm', 'phase': 'rad', 'youngs_modulus': 'Pa', 'density': 'kg/m^3',
     'second_moment': 'm^4', 'mass_per_length': 'kg/m', 'hertz_coefficient': 'm/N^(2/3)',
+    'preload': 'N',
 }  # fmt: skip
 UNITS = {*UNIT_OF.values(), '1', 'bool', 'text', 'm/s^2'}
 
@@ -53,7 +54,7 @@ def test_every_parameter_has_a_unit_and_a_source(name: str) -> None:
 
 #: The channels each preset's model predicts: 13 vertical everywhere, and the lateral channels of
 #: the vehicles with a lateral plane (none longitudinal: no preset has an x DOF).
-AXES = {'suspended_monorail': {'y', 'z'}, 'micro_suspended_monorail': {'y', 'z'}}
+AXES = {name: {'y', 'z'} for name in ('suspended_monorail', 'micro_suspended_monorail', 'straddle_monorail')}
 
 
 @pytest.mark.parametrize('name', NAMES)

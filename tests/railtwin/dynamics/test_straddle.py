@@ -65,9 +65,11 @@ def _frame(overrides: list[str], seed: int) -> np.ndarray:
 def test_the_seed_draws_only_the_random_irregularity_and_the_parts_superpose() -> None:
     full = {seed: _frame([], seed) for seed in (3, 4)}
     np.testing.assert_array_equal(full[3], _frame([], 3))  # same seed, same run, bit for bit
-    # Without the random irregularity the seed changes nothing (beam deflection, finger plates).
-    deterministic = _frame(['irregularity.spectrum=none'], 3)
-    np.testing.assert_array_equal(deterministic, _frame(['irregularity.spectrum=none'], 4))
+    # Without the random profiles (vertical and alignment) the seed changes nothing (beam
+    # deflection, finger plates).
+    smooth = ['irregularity.spectrum=none', 'alignment.spectrum=none']
+    deterministic = _frame(smooth, 3)
+    np.testing.assert_array_equal(deterministic, _frame(smooth, 4))
     peak = float(np.max(np.abs(full[3])))
     alone = {}
     for seed in (3, 4):
@@ -83,7 +85,12 @@ def test_the_seed_draws_only_the_random_irregularity_and_the_parts_superpose() -
 def test_finger_plates_excite_lines_at_multiples_of_v_over_22m() -> None:
     preset = load_preset(
         'straddle_monorail',
-        ['irregularity.spectrum=none', 'beam.deflection=0', 'beam.finger_plate.amplitude=0.5e-3'],
+        [
+            'irregularity.spectrum=none',
+            'alignment.spectrum=none',
+            'beam.deflection=0',
+            'beam.finger_plate.amplitude=0.5e-3',
+        ],
     )
     model = build_model(preset)
     excitation = default_excitation(preset)

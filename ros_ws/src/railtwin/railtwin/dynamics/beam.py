@@ -73,13 +73,18 @@ class BeamDeflection:
                 same = span == span[i]
                 q = (loads[:, None] * phi * same).sum(axis=0) / stiffness
                 w[i] += phi[i] * q
-        spec = np.fft.rfft(-w, axis=1)[:, 1 : _LINES + 1] * (2.0 / _GRID)
+        spec = np.fft.rfft(-w, axis=1)[:, 1 : _LINES + 1] * (2.0 / _GRID) * _running(model)[:, None]
         k = 2.0 * math.pi * np.arange(1, spec.shape[1] + 1) / beam.span
         return Harmonics(k, spec.T.copy())
 
 
 def _loads(model: Model) -> FloatArray:
     return np.array([c.static_load for c in model.contacts])
+
+
+def _running(model: Model) -> FloatArray:
+    """1 for the running wheels, 0 for the guide wheels: the beam's bending is vertical."""
+    return np.array([1.0 if c.axis == 'z' else 0.0 for c in model.contacts])
 
 
 @dataclass(eq=False)
@@ -107,7 +112,6 @@ class _BeamEvaluator:
     @classmethod
     def make(cls, model: Model, sample_rate: float) -> _BeamEvaluator:
         beam = _beam(model)
-        nc = len(model.contacts)
         lam, v0, v1, wb, static = [], [], [], [], []
         for n in range(1, beam.n_modes + 1):
             om, zeta = beam.omega(n), beam.damping_ratio
@@ -120,7 +124,7 @@ class _BeamEvaluator:
             # Quasi-static modal state for a unit modal forcing g: q = g / om^2, q' = 0.
             static.append(form.W[0, 0] / om**2)
         return cls(
-            matrix=np.eye(2 * nc),
+            matrix=np.diag(np.tile(_running(model), 2)),
             beam=beam,
             x=model.contact_x,
             loads=_loads(model),

@@ -40,6 +40,11 @@ block; a block of odd length ends with one single-sample step (a difference at t
 integration error, 1e-4 of the peak). The first sample of a stream starts
 from the static equilibrium of the coupled system under the tyres (no start-up jump).
 
+The guide and stabilising wheels are contacts too, lateral ones, listed after the tyres: their
+input is the beam's lateral position (alignment) alone, and they do not load the spans (the
+beam's lateral bending and torsion are not modelled), so the mode shapes are the tyres' only
+(:meth:`CoupledSystem.shapes`).
+
 Not covered: tyre lift-off (linear tyres: flagged through the wheel loads), the beam's torsion
 and lateral bending (vertical model), the bearings' and piers' flexibility (rigid supports),
 the guide and stabilising wheels' vertical stiffness (seed 002 eq. 3), the finger plates' own
@@ -53,6 +58,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from scipy import sparse
 
 from railtwin.dynamics.beam import BeamDeflection
@@ -121,11 +127,13 @@ class CoupledSystem:
         x: Contact positions from the measured car's centre (m).
         Wk: Weights (n_contacts, model contacts) of the model's tyre inputs u in a contact's.
         Wc: The same for the inputs u'.
+        on_beam: True for the contacts on the beam (running tyres), False for the lateral ones.
 
-    Tyres at the same position on the same point of the train (left and right of an axle)
-    act on one train point and one beam point, so they are one contact of the summed
-    stiffness, damping and load whose input is the stiffness-weighted mean of theirs (and the
-    damping-weighted mean of the input rates): exact for the linear tyres.
+    Tyres at the same position on the same point of the train act on one train point and one
+    beam point, so they are one contact of the summed stiffness, damping and load whose input
+    is the stiffness-weighted mean of theirs (and the damping-weighted mean of the input
+    rates): exact for the linear tyres. (The straddle's left and right tyres are apart: the
+    bogie's roll moves them oppositely.)
     """
 
     model: Model
@@ -142,6 +150,7 @@ class CoupledSystem:
     x: FloatArray
     Wk: FloatArray
     Wc: FloatArray
+    on_beam: npt.NDArray[np.bool_]
 
     @classmethod
     def of(cls, preset: Preset) -> CoupledSystem:
@@ -168,7 +177,8 @@ class CoupledSystem:
         D = np.array([model.vector(contacts[i].a) - model.vector(contacts[i].b) for i in first])
         beam = model.beam if preset.flag('beam.deflection') else None
         x = np.array([contacts[i].x for i in first])
-        slots = 0 if beam is None else math.floor(float(np.ptp(x)) / beam.span) + 2
+        on_beam = np.array([contacts[i].axis == 'z' for i in first])  # the model lists tyres first
+        slots = 0 if beam is None else math.floor(float(np.ptp(x[on_beam])) / beam.span) + 2
         return cls(
             model=model,
             beam=beam,
@@ -184,6 +194,7 @@ class CoupledSystem:
             x=x,
             Wk=Wk,
             Wc=Wc,
+            on_beam=on_beam,
         )
 
     @property
@@ -210,28 +221,37 @@ class CoupledSystem:
         return om**2, 2.0 * self.beam.damping_ratio * om, gain
 
     def shapes(self, distance: FloatArray, speed: FloatArray) -> tuple[IntArray, FloatArray, FloatArray]:
-        """Span index (P, nc), mode shapes sin (P, nc, m) and v * d/dxi of them (1/s) at the points."""
-        n_pts, nc = distance.size, self.x.size
+        """Span index (P, nt), mode shapes sin (P, nt, m) and v * d/dxi of them (1/s) at the points.
+
+        Of the nt contacts on the beam (the tyres, listed first): the guide wheels neither read
+        nor load the spans.
+        """
+        n_pts, nt = distance.size, self.n_tyres
         if self.beam is None:
-            empty = np.zeros((n_pts, nc, 0))
-            return np.zeros((n_pts, nc), dtype=np.int64), empty, empty
-        span = np.empty((n_pts, nc), dtype=np.int64)
-        phi = np.empty((n_pts, nc, self.beam.n_modes))
+            empty = np.zeros((n_pts, nt, 0))
+            return np.zeros((n_pts, nt), dtype=np.int64), empty, empty
+        span = np.empty((n_pts, nt), dtype=np.int64)
+        phi = np.empty((n_pts, nt, self.beam.n_modes))
         dphiv = np.empty_like(phi)
-        shapes(distance, speed, self.x, self.beam.span, span, phi, dphiv)
+        shapes(distance, speed, self.x[:nt], self.beam.span, span, phi, dphiv)
         return span, phi, dphiv
+
+    @property
+    def n_tyres(self) -> int:
+        """Contacts on the beam: the first of the contacts."""
+        return int(self.on_beam.sum())
 
     def static_state(self, span: IntArray, phi: FloatArray, r: FloatArray) -> FloatArray:
         """Static equilibrium state (velocities zero) with the tyres at one point of the tables.
 
         Args:
-            span: Span index of every contact (nc,).
-            phi: Mode shapes at the contacts (nc, m).
-            r: Track-profile inputs (nc,).
+            span: Span index of every tyre (nt,).
+            phi: Mode shapes at the tyres (nt, m).
+            r: Track-profile inputs of every contact (nc,).
         """
         nv, nm, ns = self.n_dofs, self.n_modes, self.n_slots
         nb = ns * nm
-        Phi = np.zeros((nb, span.size))
+        Phi = np.zeros((nb, self.x.size))
         for i, k in enumerate(span):
             if nm:
                 Phi[(k % ns) * nm : (k % ns + 1) * nm, i] = phi[i]
@@ -293,10 +313,10 @@ class Tables:
     Attributes:
         distance: Measured-car distance at the points (m).
         speed: Speed at the points (m/s).
-        span: Span index of every contact (P, nc).
-        slot: Slot of that span (P, nc).
-        phi: Mode shapes at the contacts (P, nc, m).
-        dphiv: Speed times their slopes (1/s) (P, nc, m).
+        span: Span index of every tyre (P, nt).
+        slot: Slot of that span (P, nt).
+        phi: Mode shapes at the tyres (P, nt, m).
+        dphiv: Speed times their slopes (1/s) (P, nt, m).
         r: Track-profile inputs (m) (P, nc).
         rd: Their time derivatives (m/s) (P, nc).
     """
@@ -322,9 +342,9 @@ class CoupledSimulator(BlockStream):
         seed: Seed of the sensor-noise generator.
         noise_std: Sensor-noise standard deviation (m/s^2); default: the preset's ``noise.std``.
         keep_states: Also keep the state at every sample (``last_states``), for validation.
-        wheel_loads: Also give the total load of every tyre (``SimBlock.wheel_load``; the two
-            tyres of an axle share their axle's load by stiffness); negative means lift-off,
-            which the linear tyres do not model.
+        wheel_loads: Also give the total load of every running tyre (``SimBlock.wheel_load``;
+            tyres merged into one contact share its load by stiffness); negative means
+            lift-off, which the linear tyres do not model.
     """
 
     def __init__(
@@ -462,7 +482,7 @@ class CoupledSimulator(BlockStream):
         self.last_states, self.last_tables, self.last_accelerations = states, tab, qdd
         y = self._S @ qdd.T
         self._add_noise(y)
-        wheel = loads @ system.Wk if self._wheel_loads else None
+        wheel = (loads @ system.Wk)[:, : system.model.n_wheels] if self._wheel_loads else None
         block = SimBlock(self._index, self.sample_rate, t, s, v, self.outputs, y.T, wheel)
         self._advance(s, v)
         return block
@@ -533,13 +553,14 @@ class CoupledSimulator(BlockStream):
         nv, nm, ns = system.n_dofs, system.n_modes, system.n_slots
         s0, h = self._distance, self._h
         length = system.beam.span if system.beam is not None else 1.0
-        first_span = math.floor((s0 + system.x.min()) / length)
-        last_span = math.floor((s0 + speed * n_samples * h + system.x.max()) / length)
+        tyres = system.x[system.on_beam]  # the guide wheels take the leading tyre's span
+        first_span = math.floor((s0 + tyres.min()) / length)
+        last_span = math.floor((s0 + speed * n_samples * h + tyres.max()) / length)
         nb = (last_span - first_span + 1) * nm
         x0 = np.zeros(2 * nv + 2 * nb)
         x0[: 2 * nv] = self._x[: 2 * nv]
         nb_slots = ns * nm
-        for k in range(first_span, math.floor((s0 + system.x.max()) / length) + 1):
+        for k in range(first_span, math.floor((s0 + tyres.max()) / length) + 1):
             src, dst = 2 * nv + (k % ns) * nm, 2 * nv + (k - first_span) * nm
             x0[dst : dst + nm] = self._x[src : src + nm]  # displacements, then rates
             x0[dst + nb : dst + nb + nm] = self._x[src + nb_slots : src + nb_slots + nm]
@@ -631,16 +652,22 @@ def validate(preset: Preset) -> None:
 
 
 def frozen_modes(preset: Preset, distance: float) -> list[tuple[float, float]]:
-    """(frequency Hz, damping ratio) of the coupled system frozen with the train at ``distance``.
+    """(frequency Hz, damping ratio) of the vertical plane frozen with the train at ``distance``.
 
     The time-varying system's coefficients at one position (convective terms dropped): how the
-    bogie modes split when the spans join in.
+    bogie modes split when the spans join in. The spans bend vertically and the train's lateral
+    plane is decoupled from its vertical one on straight track (every element is symmetric
+    left to right), so the lateral modes are left out: they are those of the rigid track.
     """
     system = CoupledSystem.of(preset)
     span, phi, _ = system.shapes(np.array([distance]), np.array([0.0]))
-    nv, nm, ns = system.n_dofs, system.n_modes, system.n_slots
+    vertical = np.array([d.axis in {'z', 'pitch'} for d in system.model.dofs])
+    tyres = system.on_beam
+    K_s, C_s = system.K_s[np.ix_(vertical, vertical)], system.C_s[np.ix_(vertical, vertical)]
+    D, mass = system.D[np.ix_(tyres, vertical)], system.mass[vertical]
+    nv, nm, ns = int(vertical.sum()), system.n_modes, system.n_slots
     nb = ns * nm
-    Phi = np.zeros((nb, system.x.size))
+    Phi = np.zeros((nb, system.n_tyres))
     for i, k in enumerate(span[0]):
         if nm:
             Phi[(k % ns) * nm : (k % ns + 1) * nm, i] = phi[0, i]
@@ -648,14 +675,14 @@ def frozen_modes(preset: Preset, distance: float) -> list[tuple[float, float]]:
     n = nv + nb
     K = np.zeros((n, n))
     C = np.zeros((n, n))
-    M = np.concatenate([system.mass, np.full(nb, 1.0 / gain if nb else 1.0)])
-    for mat, src, diag in ((K, system.k, w2), (C, system.c, c2)):
-        mat[:nv, :nv] = (system.K_s if mat is K else system.C_s) + system.D.T @ (src[:, None] * system.D)
+    M = np.concatenate([mass, np.full(nb, 1.0 / gain if nb else 1.0)])
+    for mat, src, diag in ((K, system.k[tyres], w2), (C, system.c[tyres], c2)):
+        mat[:nv, :nv] = (K_s if mat is K else C_s) + D.T @ (src[:, None] * D)
         if nb:
-            mat[:nv, nv:] = -(system.D.T * src) @ Phi.T
+            mat[:nv, nv:] = -(D.T * src) @ Phi.T
             mat[nv:, nv:] = np.diag(np.tile(diag, ns) / gain)
             if system.two_way:
-                mat[nv:, :nv] = -(Phi * src) @ system.D
+                mat[nv:, :nv] = -(Phi * src) @ D
                 mat[nv:, nv:] += (Phi * src) @ Phi.T
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-K / M[:, None], -C / M[:, None]]])
     lam = np.linalg.eigvals(A)

@@ -1,8 +1,8 @@
 """The straddle-monorail train as seed 002 ran it: identical cars joined by couplers.
 
 Every car is the preset's one-car model (:func:`~railtwin.dynamics.vehicles.build_straddle`:
-body bounce and pitch on two air springs per bogie, two bogies in bounce and pitch on four
-running tyres each), its DOFs and elements renamed ``car<c>.<name>``; car 1 leads. Seed 002
+body and two bogies in bounce, pitch, sway, roll and yaw, on air springs, running tyres and
+guide and stabilising wheels), its DOFs and elements renamed ``car<c>.<name>``; car 1 leads. Seed 002
 models the mid-train because "the dynamics of the mid-train is the same" and gives one set of
 car parameters (Table 1), so the head and tail cars are the middle car too (assumption: the
 cab ends and the non-powered bogie of the end cars change their mass distribution, which the
@@ -19,7 +19,8 @@ centre (the moments ``T = F f`` of eq. 1). In a vertical model at constant speed
 force comes from the bodies' pitch alone: a coupler head at the arm ``f`` below the body centre
 moves ``f * pitch`` longitudinally, so the coupler is a spring of stiffness ``K_T`` on the
 coordinate ``f (pitch_c - pitch_c+1)``: a pitch-pitch coupling of ``K_T f^2`` (N m/rad), and no
-vertical force.
+vertical force. The coupler head on the body's centre line does not move longitudinally with
+its yaw, and it carries no side force: laterally the cars are independent.
 
 The sensor outputs are those of the measured car.
 """
@@ -57,6 +58,7 @@ def _car_of(model: Model, prefix: str, dx: float) -> tuple[list[Dof], list[Sprin
             c.x + dx,
             c.y,
             c.static_load,
+            c.axis,
         )
         for c in model.contacts
     ]
@@ -115,6 +117,8 @@ def build_train(preset: Preset) -> Model:
             f'in pitch; sensors on car {measured}'
         ),
     )
+    # Every car's running tyres first, then the guide and stabilising wheels (the Model's order).
+    contacts = [c for c in contacts if c.axis == 'z'] + [c for c in contacts if c.axis != 'z']
     return Model.assembled(
         preset,
         dofs,

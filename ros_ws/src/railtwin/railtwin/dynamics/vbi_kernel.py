@@ -54,8 +54,9 @@ def shapes(  # noqa: PLR0917  # compiled: plain positional arrays
 
 
 #: The system's arrays and constants after the state (:meth:`CoupledSimulator.step` builds it):
-#: train DOFs nv and beam modes nm; per point and contact the slot, mode shapes phi, speed times
-#: slopes dphiv, track inputs r and rates rd; the train's inverse masses and its stiffness,
+#: train DOFs nv and beam modes nm; per point and tyre (the contacts on the beam, listed first)
+#: the slot, mode shapes phi and speed times slopes dphiv; per point and contact the track
+#: inputs r and rates rd; the train's inverse masses and its stiffness,
 #: damping and contact maps in CSR (ks_*, cs_*, d_*); the contacts' stiffness kc, damping cc and
 #: static loads P; the beam modes' omega^2 w2, damping c2 and load gain; two-way coupling.
 SystemArrays = tuple[
@@ -74,17 +75,19 @@ def _derivative(  # noqa: C901, PLR0912  # one compiled loop over every part of 
         d_ptr, d_idx, d_val, kc, cc, P, w2, c2, gain, two_way,
     ) = system  # fmt: skip
     nc = kc.size
+    nt = phi.shape[1]  # the first nt contacts are on the beam (tyres); the rest are guide wheels
     nb = x.size // 2 - nv
     yo = 2 * nv
     ydo = 2 * nv + nb
     for i in range(nc):
-        s = slot[p, i] * nm
         u = r[p, i]
         ud = rd[p, i]
-        for n in range(nm):
-            ph = phi[p, i, n]
-            u += ph * x[yo + s + n]
-            ud += ph * x[ydo + s + n] + dphiv[p, i, n] * x[yo + s + n]
+        if i < nt:
+            s = slot[p, i] * nm
+            for n in range(nm):
+                ph = phi[p, i, n]
+                u += ph * x[yo + s + n]
+                ud += ph * x[ydo + s + n] + dphiv[p, i, n] * x[yo + s + n]
         dq = 0.0
         dqd = 0.0
         for j in range(d_ptr[i], d_ptr[i + 1]):
@@ -109,7 +112,7 @@ def _derivative(  # noqa: C901, PLR0912  # one compiled loop over every part of 
             b = b0 + n
             out[yo + b] = x[ydo + b]
             out[ydo + b] = -w2[n] * x[yo + b] - c2[n] * x[ydo + b]
-    for i in range(nc):
+    for i in range(nt):
         load = P[i] + f[i] if two_way else P[i]
         s = slot[p, i] * nm
         for n in range(nm):

@@ -1,8 +1,8 @@
 """Model builders of the vehicle presets, and ``build_model``.
 
-The slab-track car and the straddle monorail are vertical models; the suspended monorail has a
-lateral plane as well (:func:`build_suspended`); the micro-suspended monorail is the
-linearisation of its nonlinear model.
+The slab-track car is a vertical model; the suspended and the straddle monorail have a lateral
+plane as well (:func:`build_suspended`, :func:`build_straddle`); the micro-suspended monorail is
+the linearisation of its nonlinear model.
 
 Common layout of the car: bogie 1 leads at ``x = +d/2``, bogie 2 trails at ``x = -d/2`` (d the
 bogie distance); axle 1 of a bogie leads at ``x_bogie + b/2``, axle 2 trails at ``x_bogie - b/2``
@@ -16,8 +16,8 @@ tyres are the primary suspension). In the slab-track car
 the axle boxes are lumped into their wheelset (they follow it vertically), and the two rails
 under a wheelset into one track body (left and right move alike in a vertical model).
 
-Sensor points (layout locations; the vertical channels here, the suspended monorail's lateral
-ones in :func:`_suspended_lateral`):
+Sensor points (layout locations; the vertical channels here, the lateral ones in
+:func:`_suspended_lateral` and :func:`_straddle_lateral_sensors`):
 
 - ``bogieN/axleK``: the wheelset (axle box) where the vehicle has one (slab track: the axle
   boxes follow the wheelset vertically); for the tyred monorails the bogie frame above the
@@ -364,9 +364,21 @@ def _checked_radius(preset: Preset, compression: float) -> float:
 
 
 def build_straddle(preset: Preset) -> Model:
-    """Straddle monorail (seed 002): body and two bogies on running tyres, beam deflection input."""
-    dofs = _rigid_dofs(preset)
-    contacts, sensors = _tyred_bogies(preset, dofs, 'tyre', 'bogie frame above the running-wheel axle')
+    """Straddle monorail (seed 002): body and two bogies on running tyres, vertical and lateral.
+
+    The vertical plane is :func:`_tyred_bogies` (tyres at ``+-tyre.lateral_offset`` on the
+    beam top) under the air springs of :func:`_straddle_secondary`; the lateral plane is held by
+    the guide and stabilising wheels (:func:`_straddle_guides`). The beam enters as the tyres'
+    input: its deflection (one-way) or its modes in the train's state (two-way coupling).
+    """
+    dofs = _rigid_dofs(preset) + _lateral_dofs(preset)
+    contacts, sensors = _tyred_bogies(
+        preset,
+        dofs,
+        'tyre',
+        'bogie frame above the running-wheel axle',
+        lateral_offset=preset.value('tyre.lateral_offset'),
+    )
     width, height = preset.value('beam.width'), preset.value('beam.height')
     beam = BeamSpan(
         span=preset.value('beam.span'),
@@ -377,9 +389,187 @@ def build_straddle(preset: Preset) -> Model:
     )
     tyre = contacts[0]  # all tyres alike: the static compression of one
     radius = _checked_radius(preset, tyre.static_load / tyre.stiffness)
-    return _finish(
-        preset, dofs, _secondary(preset), contacts, sensors=sensors, rolling_radius=radius, beam=beam
+    heights = _StraddleHeights.of(preset, radius)
+    springs = _straddle_secondary(preset, dofs, heights)
+    guides = _straddle_guides(preset, heights)
+    offset = preset.value('secondary.lateral_offset')
+    for j in BOGIES:
+        for side, sign in (('left', 1.0), ('right', -1.0)):
+            sensors[f'bogie{j}/air_spring_{side}'] = (
+                {**body_point(f'bogie{j}', 0.0), f'bogie{j}.roll': sign * offset},
+                f'bogie frame at the {side} air-spring seat',
+            )
+    return Model.assembled(
+        preset,
+        dofs,
+        springs,
+        contacts + guides,
+        _outputs(sensors, _straddle_lateral_sensors(preset, heights)),
+        rolling_radius=radius,
+        beam=beam,
     )
+
+
+class _StraddleHeights(NamedTuple):
+    """Heights (m, z up) of the straddle's elements from the centre of their body.
+
+    Attributes:
+        spring_body: The air springs' mid-height from the car body's centre of mass (negative).
+        spring_bogie: The same from the bogie frame centre.
+        guide: The guide-wheel centres from the bogie frame centre (negative).
+        stabilizing: The stabilising-wheel centres from the bogie frame centre (negative).
+        floor: The car floor from the car body's centre of mass.
+        radius: The rolling radius: the running surface is this far below the frame centre.
+    """
+
+    spring_body: float
+    spring_bogie: float
+    guide: float
+    stabilizing: float
+    floor: float
+    radius: float
+
+    @classmethod
+    def of(cls, preset: Preset, radius: float) -> _StraddleHeights:
+        """From the preset's heights above the beam top; the frame centre is at the running axle."""
+        cg, spring = preset.value('carbody.cg_height'), preset.value('secondary.height')
+        if not radius < spring < cg:
+            msg = (
+                f'preset {preset.name}: secondary.height {spring:g} m must lie between the running axle '
+                f'({radius:.4g} m above the beam top) and carbody.cg_height {cg:g} m'
+            )
+            raise PresetError(msg)
+        return cls(
+            spring_body=spring - cg,
+            spring_bogie=spring - radius,
+            guide=-radius - preset.value('guide.depth'),
+            stabilizing=-radius - preset.value('stabilizing.depth'),
+            floor=preset.value('sensors.floor_height') - cg,
+            radius=radius,
+        )
+
+
+def _straddle_secondary(preset: Preset, dofs: list[Dof], heights: _StraddleHeights) -> list[Spring]:
+    """The air springs of the straddle car (seed 002 eqs. 1, 3), and gravity on the rolls.
+
+    Two per bogie at ``y = +-secondary.lateral_offset``: vertically (bounce, pitch, and roll of
+    body against bogie: ``2 K_c c^2`` per bogie), laterally at their mid-height (sway, and the
+    roll its height couples in), and longitudinally against the bogie's yaw (the two springs'
+    antisymmetric shear, ``2 K_t c^2``; their symmetric shear works on longitudinal motions the
+    model does not have). Gravity: the car body stands on the springs, its mass centre
+    ``-spring_body`` above them, so a roll theta moves its weight's line of action by that
+    lever: the negative stiffness ``-m_c g0 h`` on its roll; on a bogie the half car bearing
+    down on its springs above the frame centre and its tyres' reaction the rolling radius below
+    give ``-g0 (m_c / 2 spring_bogie + (m_b + m_c / 2) radius)`` (the guide and stabilising wheels,
+    preloaded in opposite pairs, carry no vertical load).
+    """
+    k_v, c_v = preset.value('secondary.stiffness'), preset.value('secondary.damping')
+    k_t, c_t = preset.value('secondary.lateral_stiffness'), preset.value('secondary.lateral_damping')
+    offset = preset.value('secondary.lateral_offset')
+    mass = {d.name: d.inertia for d in dofs}
+    half_car = mass['carbody.z'] / len(BOGIES)
+    # spring_body < 0: the body's weight acts below its mass centre, a negative roll stiffness.
+    springs = [
+        Spring(
+            'carbody.gravity',
+            {'carbody.roll': 1.0},
+            GROUND,
+            mass['carbody.z'] * G0 * heights.spring_body,
+            0.0,
+        )
+    ]
+    for j in BOGIES:
+        b, x = f'bogie{j}', _bogie_x(preset, j)
+        for side, y in zip(SIDES, (offset, -offset), strict=True):
+            springs += [
+                Spring(
+                    f'secondary{j}{side}',
+                    {**body_point('carbody', x), 'carbody.roll': y},
+                    {**body_point(b, 0.0), f'{b}.roll': y},
+                    k_v,
+                    c_v,
+                ),
+                Spring(
+                    f'secondary{j}{side}.lateral',
+                    lateral('carbody', x, heights.spring_body),
+                    lateral(b, 0.0, heights.spring_bogie),
+                    k_t,
+                    c_t,
+                ),
+            ]
+        springs += [
+            Spring(f'secondary{j}.yaw', {'carbody.yaw': offset}, {f'{b}.yaw': offset}, 2.0 * k_t, 2.0 * c_t),
+            Spring(
+                f'{b}.gravity',
+                {f'{b}.roll': 1.0},
+                GROUND,
+                -G0 * (half_car * heights.spring_bogie + (mass[f'{b}.z'] + half_car) * heights.radius),
+                0.0,
+            ),
+        ]
+    return springs
+
+
+def _straddle_guides(preset: Preset, heights: _StraddleHeights) -> tuple[Contact, ...]:
+    """Guide and stabilising wheels of the straddle bogies (seed 002 section 2.3, eq. 3).
+
+    Per bogie four guide wheels (two each side, at ``+-guide.wheel_base / 2``) on the upper part
+    of the beam's side faces and two stabilising wheels (one each side, at the bogie centre) on
+    the lower part, all alike (Table 1) and preloaded (5 kN) so that both wheels of a pair stay
+    on the beam in the linear range: one lateral contact of twice a wheel's radial stiffness per
+    position, whose input is the beam's lateral position there (alignment). Their sums are the
+    seed's bogie terms: ``6 K_d`` laterally, ``4 K_d e^2`` in yaw and
+    ``(4 h_d^2 + 2 h_w^2) K_d`` in roll.
+    """
+    k_g, c_g = preset.value('guide.stiffness'), preset.value('guide.damping')
+    gx = preset.value('guide.wheel_base') / 2.0
+    guides: list[Contact] = []
+    for j in BOGIES:
+        b, x = f'bogie{j}', _bogie_x(preset, j)
+        for name, dx, z in (
+            ('guide_front', gx, heights.guide),
+            ('guide_rear', -gx, heights.guide),
+            ('stabilizing', 0.0, heights.stabilizing),
+        ):
+            guides.append(
+                Contact(f'{b}.{name}', lateral(b, dx, z), GROUND, 2.0 * k_g, 2.0 * c_g, x + dx, 0.0, 0.0, 'y')
+            )
+    return tuple(guides)
+
+
+def _straddle_lateral_sensors(preset: Preset, heights: _StraddleHeights) -> LateralMap:
+    """Lateral channels of the straddle car: the floor, the bogie frame centres and axles."""
+    floor_x = preset.value('sensors.floor_offset')
+    body_tilt = {'carbody.roll': 1.0}
+    sensors: LateralMap = {
+        'floor/mid': (lateral('carbody', 0.0, heights.floor), body_tilt, 'car floor at x = 0, lateral'),
+        'floor/front': (
+            lateral('carbody', floor_x, heights.floor),
+            body_tilt,
+            f'car floor at x = +{floor_x:g} m, lateral',
+        ),
+        'floor/rear': (
+            lateral('carbody', -floor_x, heights.floor),
+            body_tilt,
+            f'car floor at x = -{floor_x:g} m, lateral',
+        ),
+    }
+    for j in BOGIES:
+        b, tilt = f'bogie{j}', {f'bogie{j}.roll': 1.0}
+        sensors[f'{b}/frame'] = (lateral(b, 0.0, 0.0), tilt, 'bogie frame centre, lateral')
+        for side in ('left', 'right'):
+            sensors[f'{b}/air_spring_{side}'] = (
+                lateral(b, 0.0, 0.0),
+                tilt,
+                'bogie frame at the air-spring seat, lateral',
+            )
+        for k in AXLES:
+            sensors[f'{b}/axle{k}'] = (
+                lateral(b, _axle_dx(preset, k), 0.0),
+                tilt,
+                'bogie frame above the running-wheel axle, lateral',
+            )
+    return sensors
 
 
 def build_slab_track(preset: Preset) -> Model:
