@@ -92,7 +92,7 @@ def run_straddle_benchmark() -> dict[str, Any]:
         reference = _reference(REFERENCE_S)
         memory = {f'{s:g}_s_mib': _memory(s) for s in MEMORY_S}
     return {
-        'case': '4-car straddle train on 22 m spans, two-way coupling, 43 km/h, 2 kHz, 13 locations (y and z)',
+        'case': '4-car straddle train on 22 m spans, two-way coupling, 43 km/h, 2 kHz, 13 locations, y and z',
         'blas_libraries_limited_to_one_thread': libs,
         'target_real_time_factor': 100,
         'streamed': streamed,
