@@ -16,6 +16,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from railtwin.bag import BagReader
 from railtwin.bag.codec import stamp_to_ns
 from railtwin.blocks import NS_PER_S
+from railtwin.layout import load_layout
 from railtwin.units import kmh_to_mps
 from railtwin_msgs.msg import AccelBlock
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -274,10 +275,10 @@ def test_replay_loop_restarts_the_twin_cleanly(ros: RosRun, client: Node) -> Non
     # is silent for seconds at a time (each loop restarts it before it caught up), which is
     # not what this test is about. The monitor prints its block count once a second (stderr)
     # and is stopped by a signal once it has taken in every block the client saw.
-    monitor = ros.start('railtwin_ros', 'topic_monitor', topics=[topic])
-    # The monitor must see the first loop: the replay waits for the twin only.
-    assert spin_until(client, lambda: client.count_subscribers(topic) >= 1, 60.0)
-    sim = ros.start('railtwin_sim', 'sim_node', use_sim_time=True)
+    monitor = ros.start('railtwin_ros', 'topic_monitor', source='sim')
+    # The twin starts once the monitor is matched on every stream: a monitor that matched late
+    # missed a whole loop (CI of e0cf23e: 33 blocks and 1 restart against the client's 4).
+    sim = ros.start('railtwin_sim', 'sim_node', use_sim_time=True, min_subscribers=1)
     replay = start_replay(ros, rate=4.0, start_offset=146.0, loop=True)
     firsts: list[int] = []
 
@@ -289,19 +290,19 @@ def test_replay_loop_restarts_the_twin_cleanly(ros: RosRun, client: Node) -> Non
     # again before its second block of a loop: 0, 0 is a restart too).
     assert spin_until(client, lambda: firsts[1:].count(0) >= 4)
     replay.send_signal(signal.SIGINT)
-    ros.finish(replay)
-    sim.send_signal(signal.SIGINT)
-    ros.finish(sim)
+    ros.finish(replay)  # the clock stops, and with it the twin
     spin_until(client, lambda: False, 1.0)  # the blocks still in flight to the client
-    # The monitor subscribed before the client and drains its queue at its own pace (a CI run
-    # stopped it after 33 blocks when the client had four loops): wait for its count.
-    seen = len(firsts)
-    assert spin_until(client, lambda: _monitor_blocks(ros.output(monitor)) >= seen, 60.0), (
-        seen,
+    # The monitor, matched before the first block on all 13 streams (published in step), must
+    # get at least what the client got on one.
+    wanted = len(load_layout().locations) * len(firsts)
+    assert spin_until(client, lambda: _monitor_blocks(ros.output(monitor)) >= wanted, 60.0), (
+        wanted,
         ros.output(monitor)[-500:],
     )
     monitor.send_signal(signal.SIGINT)
     counts = last_json(ros.finish(monitor))['topics'][topic]
+    sim.send_signal(signal.SIGINT)
+    ros.finish(sim)
     assert counts['restarts'] >= firsts[1:].count(0), (counts, firsts)
     assert counts['lost_samples'] == 0
     assert counts['repeated_blocks'] == 0

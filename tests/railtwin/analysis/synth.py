@@ -37,7 +37,8 @@ LAYOUT = load_layout()
 class Mode(NamedTuple):
     """A twin mode, as the modal analysis would give it (synthetic).
 
-    ``at_sensors``: its shape at the vertical sensors (location -> amplitude), or None.
+    ``at_sensors``: its shape at the vertical sensors (location -> amplitude), or None;
+    ``at_lateral``: the same at the lateral sensors.
     """
 
     frequency_hz: float
@@ -45,6 +46,7 @@ class Mode(NamedTuple):
     label: str
     damping_ratio: float = 0.1
     at_sensors: dict[str, float] | None = None
+    at_lateral: dict[str, float] | None = None
 
 
 @dataclass(frozen=True)

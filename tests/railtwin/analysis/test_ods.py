@@ -64,6 +64,40 @@ def test_front_against_rear_is_pitch_even_where_bounce_is_nearer() -> None:
     assert 'rules out car body bounce (MAC 0.0' in f.summary
 
 
+#: A car-body roll mode (the lateral plane): the vertical sensors on the centre line (floor,
+#: above the axles) do not see it; the lateral ones do.
+ROLL = Mode(
+    3.5,
+    'carbody_roll',
+    'car body roll',
+    at_sensors=dict.fromkeys((*BOUNCE_AT, *AXLES), 0.0),
+    at_lateral=dict.fromkeys(BOUNCE_AT, -1.1),
+)
+
+
+def test_a_mode_that_leaves_the_vertical_sensors_at_rest_is_not_their_resonance() -> None:
+    # The resonance at 3.5 Hz, on the roll mode's frequency and 6.1 % from the bounce: the
+    # vertical floor line is the bounce's (the roll is not even named as ruled out).
+    floor = dict.fromkeys(BOUNCE_AT, 1.0)
+    f = _resonance([BOUNCE, ROLL], floor, {}, fm=3.5)
+    assert f.mode_kind == 'carbody_bounce'
+    assert 'roll' not in f.summary
+    # With the roll mode alone there is nothing to attribute the vertical line to.
+    an = Analyzer(rolling_radius=R, modes=[ROLL])
+    line = LineSpec(0.1, wavelength=CIRC, locations={**AXLES, **floor}, resonance=(3.5, 0.1))
+    drive(an, run(120.0, ramp(10, 30, 120.0), [line], locations=(*AXLES, *floor)))
+    assert not [x for x in an.bank.all_findings() if x.kind == 'resonance']
+
+
+def test_modal_analysis_gives_each_mode_its_lateral_view_too() -> None:
+    modes = modal_analysis(build_model(load_preset('suspended_monorail')))
+    roll = next(m for m in modes if m.kind == 'carbody_roll')
+    bounce = next(m for m in modes if m.kind == 'carbody_bounce')
+    assert max(abs(roll.at_sensors[loc]) for loc in BOUNCE_AT) == 0.0  # decoupled on straight track
+    assert max(abs(roll.at_lateral[loc]) for loc in BOUNCE_AT) > 0.1
+    assert max(abs(bounce.at_lateral[loc]) for loc in BOUNCE_AT) == 0.0
+
+
 def _shape(
     amplitude: tuple[float, ...], phase_deg: tuple[float, ...], dominance: float = 0.95
 ) -> DeflectionShape:

@@ -54,6 +54,7 @@ class DetectorBank:
         axle_channels: frozenset[int],
         channel_places: Mapping[int, str],
         trend_locations: frozenset[int] = frozenset(),
+        channel_views: Mapping[int, tuple[str, str]] | None = None,
     ) -> None:
         self.cfg = cfg
         self.candidates = candidates
@@ -63,7 +64,7 @@ class DetectorBank:
             'wheel_eccentricity': WavelengthDetector(['wheel_eccentricity'], candidates, cfg),
             'wheel_polygon': WavelengthDetector(['wheel_polygon'], candidates, cfg),
             'periodic_track': WavelengthDetector(['periodic_track'], candidates, cfg),
-            'resonance': ResonanceDetector(cfg, modes, rolling_radius, trend_locations),
+            'resonance': ResonanceDetector(cfg, modes, rolling_radius, trend_locations, channel_views),
             'fixed_band': FixedBandDetector(cfg, axle_channels),
         }
         self._state: dict[str, _SourceState] = {}

@@ -21,6 +21,11 @@ of low speeds is not lost when the record history rolls over. With rho = f / f_m
 The crossing speed is v* = lambda f_m with f_m the mode's undamped natural frequency
 (``frequency_hz``); the summary says so and gives the damped frequency where the mode has one.
 
+Which modes: only those that move the line's sensors along their axes (``Mode.at_sensors`` for
+z, ``Mode.at_lateral`` for y; a mode of the lateral plane leaves a vertical floor sensor on the
+centre line at rest, so it cannot be what a vertical floor line passes through); a mode without
+those views (or a channel of an axis the model has none for) is not filtered.
+
 Which mode: a car-body mode whose predicted shape at the floor sensors (``Mode.at_sensors``) the
 floor's operating deflection shape at the line, over the near-resonance speeds, rules out
 (``ods``: MAC below 0.5) is not attributed: the peak goes to the nearest mode the shape does not
@@ -52,6 +57,9 @@ _Gain = tuple[float, bool, int, float, float, float, int]
 ONE_SIDED = 0.8
 #: Modes of one kind closer than this (relative) are one resonance (degenerate pairs).
 _SAME_MODE = 0.02
+#: A mode moves a sensor when the sensor's view of its shape (largest DOF amplitude 1) exceeds
+#: this: the shapes are rounded to 1e-4, a decoupled plane reads exactly 0.
+_MOVES = 1e-3
 
 
 class ResonanceDetector:
@@ -63,11 +71,14 @@ class ResonanceDetector:
         modes: Sequence[ModeLike],
         rolling_radius: float | None,
         trend_locations: frozenset[int] = frozenset(),
+        channel_views: Mapping[int, tuple[str, str]] | None = None,
     ) -> None:
         self.cfg = cfg
         self.modes = _distinct_modes(modes)
         self.rolling_radius = rolling_radius
         self.trend_locations = trend_locations
+        #: Channel number -> (location, axis): which sensor view of a mode a channel reads.
+        self.channel_views = dict(channel_views or {})
 
     @property
     def enabled(self) -> bool:
@@ -106,11 +117,25 @@ class ResonanceDetector:
         """Mode index -> (location, gain) of every location whose profile peaks at that mode."""
         assert ctx.profiles is not None
         hits: dict[int, list[tuple[int, _Gain]]] = {}
+        loc_of = dict(
+            zip(
+                column(ctx.records, 'channel').astype(int),
+                column(ctx.records, 'loc').astype(int),
+                strict=True,
+            )
+        )
         for loc in line.locations:
             prof = ctx.profiles(loc, line.wavelength)
             if prof is None:
                 continue
+            sensors = [
+                self.channel_views[c]
+                for c in line.channels
+                if loc_of.get(c) == loc and c in self.channel_views
+            ]
             for k, mode in enumerate(self.modes):
+                if sensors and not any(_moves(mode, name, axis) for name, axis in sensors):
+                    continue
                 fm = float(mode.frequency_hz)
                 got = self._gain(prof, line, fm, loc in self.trend_locations) if fm > 0 else None
                 if got is not None and got[0] >= self.cfg.resonance_gain:
@@ -270,6 +295,15 @@ def _shape_clause(note: _ShapeNote) -> str:
         others = ', '.join(f'{m.label} (MAC {v:.2f})' for m, v in instead if v is not None)
         said += f'; it rules out {others}'
     return said
+
+
+def _moves(mode: ModeLike, location: str, axis: str) -> bool:
+    """Whether the mode moves the sensor at ``location`` along ``axis`` (True where it cannot tell)."""
+    views = {'z': getattr(mode, 'at_sensors', None), 'y': getattr(mode, 'at_lateral', None)}
+    view = views.get(axis)
+    if not view or location not in view:
+        return True
+    return abs(float(view[location])) > _MOVES
 
 
 def _distinct_modes(modes: Sequence[ModeLike]) -> tuple[ModeLike, ...]:

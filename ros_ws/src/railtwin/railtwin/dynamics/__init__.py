@@ -27,6 +27,7 @@ from __future__ import annotations
 from railtwin.comfort import rms, sperling, sperling_weight
 from railtwin.dynamics.beam import BeamDeflection
 from railtwin.dynamics.excitation import (
+    CrossLevel,
     Excitation,
     Harmonics,
     PeriodicFeature,
@@ -47,6 +48,7 @@ __all__ = [
     'MODE_KINDS',
     'BeamDeflection',
     'ConstantSpeed',
+    'CrossLevel',
     'Dof',
     'Excitation',
     'Harmonics',

@@ -10,7 +10,9 @@ Components (each a frozen record, evaluated for a given model):
   wheel angle ``theta = s / r_rolling`` (seed 000 eq. 2; order 1 is eccentricity); a larger radius
   lifts the wheel centre, so ``u_i = dr``.
 - :class:`TrackIrregularity`: a random vertical profile realised from a spectrum
-  (:mod:`railtwin.dynamics.irregularity`), the same for the left and right wheels.
+  (:mod:`railtwin.dynamics.irregularity`), the same for the left and right wheels; or the
+  guiding track's lateral position (alignment) under the guide wheels.
+- :class:`CrossLevel`: a random height difference of the left and right running surfaces.
 - :class:`PeriodicFeature`: a shape repeated every ``spacing`` (ribs, rail welds, finger plates).
 - :class:`~railtwin.dynamics.beam.BeamDeflection`: deflection of the track-beam spans under the
   moving static wheel loads (one-way coupling).
@@ -203,14 +205,46 @@ class TrackIrregularity:
 
     def evaluator(self, model: Model, sample_rate: float) -> Evaluator:  # noqa: ARG002  # rate-free
         """A fresh evaluator for the model."""
-        unique, matrix = _unique_positions(model, self.axis)
-        return _ProfileEvaluator(matrix, unique, self.profile, self.axis)
+        return _ProfileEvaluator.of(model, self.profile, self.axis)
 
     def harmonics(self, model: Model) -> Harmonics:
         """Every realised harmonic, shifted to each position of a contact on the axis."""
         k = self.profile.wavenumbers
         amp = self.profile.coefficients[:, None] * np.exp(1j * np.outer(k, model.contact_x))
         return Harmonics(k, amp * _on_axis(model, self.axis)[None, :])
+
+
+def _sides(model: Model) -> FloatArray:
+    """+1/2 for the left running wheels (y > 0), -1/2 for the right ones, 0 for the rest."""
+    return np.array([0.5 * float(np.sign(c.y)) if c.axis == 'z' else 0.0 for c in model.contacts])
+
+
+@dataclass(frozen=True, eq=False)
+class CrossLevel:
+    """Cross-level: a random difference c of the left and right running surfaces' heights.
+
+    The left running wheels (``y > 0``) meet ``+c/2`` and the right ones ``-c/2`` (the mean of
+    the two surfaces is the vertical profile, :class:`TrackIrregularity`); a wheel on the centre
+    line meets none. It rolls a model whose wheels sit apart and whose bodies roll; in a model
+    without roll the halves cancel at the common point (exactly: the physics of that model).
+
+    Attributes:
+        profile: The realised periodic profile of c (m, left minus right).
+        description: What it is (spectrum, class, band).
+    """
+
+    profile: RandomProfile
+    description: str = ''
+
+    def evaluator(self, model: Model, sample_rate: float) -> Evaluator:  # noqa: ARG002  # rate-free
+        """A fresh evaluator for the model."""
+        return _ProfileEvaluator.of(model, self.profile, 'z', cross=True)
+
+    def harmonics(self, model: Model) -> Harmonics:
+        """Every realised harmonic, shifted to each running wheel's position, halved by side."""
+        k = self.profile.wavenumbers
+        amp = self.profile.coefficients[:, None] * np.exp(1j * np.outer(k, model.contact_x))
+        return Harmonics(k, amp * _sides(model)[None, :])
 
 
 #: A track profile along x (m): height z (m) and slope dz/dx (1) at every point.
@@ -229,6 +263,17 @@ class _ProfileEvaluator:
     positions: FloatArray
     profile: ProfileFn
     axis: ContactAxis = 'z'
+    cross: bool = False
+
+    @classmethod
+    def of(
+        cls, model: Model, profile: ProfileFn, axis: ContactAxis, *, cross: bool = False
+    ) -> _ProfileEvaluator:
+        """The profile under every contact on ``axis``; ``cross``: +-1/2 of it by side (cross-level)."""
+        unique, matrix = _unique_positions(model, axis)
+        if cross:
+            matrix *= np.tile(_sides(model), 2)[:, None]
+        return cls(matrix, unique, profile, axis, cross)
 
     def basis(self, distance: FloatArray, speed: FloatArray) -> FloatArray:
         x = distance[None, :] + self.positions[:, None]
@@ -236,8 +281,7 @@ class _ProfileEvaluator:
         return np.concatenate([z, slope * speed[None, :]])
 
     def rebind(self, model: Model, distance: float) -> Evaluator:  # noqa: ARG002  # stateless
-        unique, matrix = _unique_positions(model, self.axis)
-        return _ProfileEvaluator(matrix, unique, self.profile, self.axis)
+        return _ProfileEvaluator.of(model, self.profile, self.axis, cross=self.cross)
 
 
 @dataclass(frozen=True)
@@ -317,8 +361,7 @@ class PeriodicFeature:
 
     def evaluator(self, model: Model, sample_rate: float) -> Evaluator:  # noqa: ARG002  # rate-free
         """A fresh evaluator for the model."""
-        unique, matrix = _unique_positions(model)
-        return _ProfileEvaluator(matrix, unique, self.profile)
+        return _ProfileEvaluator.of(model, self.profile, 'z')
 
     def harmonics(self, model: Model) -> Harmonics:
         """Fourier lines of the shape (FFT over one spacing, up to 512 lines above 1e-4 of the largest)."""

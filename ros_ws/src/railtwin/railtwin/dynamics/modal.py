@@ -79,6 +79,7 @@ class Mode:
         at_sensors: That shape seen by the vertical sensors the model has outputs at: location
             -> the output row applied to ``shape`` (what ``railtwin.analysis.ods`` compares the
             measured deflection shape with); empty for a beam mode.
+        at_lateral: The same for the lateral (y) sensors (displacement, the tilt left out).
     """
 
     frequency_hz: float
@@ -88,6 +89,7 @@ class Mode:
     shape: dict[str, float]
     damped_frequency_hz: float = 0.0
     at_sensors: dict[str, float] = field(default_factory=dict)
+    at_lateral: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,8 +199,14 @@ def _mode(model: Model, lam: complex, phi: ComplexArray) -> Mode:
     real = np.real(rotated)
     real = real / (np.max(np.abs(real)) or 1.0)
     shape = {d.name: round(float(v), 4) + 0.0 for d, v in zip(model.dofs, real, strict=True)}  # no -0.0
-    vertical = [o for o in model.outputs if o.axis == 'z']
-    at_sensors = {o.location: round(float(model.vector(o.point) @ real), 4) + 0.0 for o in vertical}
+    seen = {
+        axis: {
+            o.location: round(float(model.vector(o.point) @ real), 4) + 0.0
+            for o in model.outputs
+            if o.axis == axis
+        }
+        for axis in ('z', 'y')
+    }
     omega = abs(lam)
     zeta = -lam.real / omega if omega > 0 else 1.0
     return Mode(
@@ -208,7 +216,8 @@ def _mode(model: Model, lam: complex, phi: ComplexArray) -> Mode:
         label=_label(model, kind, shape),
         shape=shape,
         damped_frequency_hz=abs(float(lam.imag)) / (2.0 * math.pi),
-        at_sensors=at_sensors,
+        at_sensors=seen['z'],
+        at_lateral=seen['y'],
     )
 
 

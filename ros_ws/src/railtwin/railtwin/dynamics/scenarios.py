@@ -4,8 +4,9 @@
 ``excitation.oor.bogie<j>_axle<k>.amplitude|phase``, where present, give one axle's wheels their
 own amplitude and phase, as ``railtwin calibrate`` writes them),
 ``feature.<name>.*`` (periodic track features), ``irregularity.*`` (random vertical profile),
-``alignment.*`` (random lateral position of the guiding track, for presets with guide wheels)
-and, for beam presets, ``beam.deflection`` and ``beam.finger_plate.*``. Components with zero
+``alignment.*`` (random lateral position of the guiding track, for presets with guide wheels),
+``crosslevel.*`` (random height difference of the left and right running surfaces) and, for
+beam presets, ``beam.deflection`` and ``beam.finger_plate.*``. Components with zero
 amplitude are left out.
 """
 
@@ -16,6 +17,7 @@ from dataclasses import replace
 from railtwin.dynamics.beam import BeamDeflection
 from railtwin.dynamics.excitation import (
     Component,
+    CrossLevel,
     Excitation,
     PeriodicFeature,
     TrackIrregularity,
@@ -65,6 +67,8 @@ def default_excitation(preset: Preset, *, seed: int | None = 0) -> Excitation:
         parts.append((TrackIrregularity(profile, text), f'{text} irregularity, seed {seed}'))
     if preset.has('alignment.spectrum'):
         parts += _alignment_parts(preset, seed)
+    if preset.has('crosslevel.spectrum'):
+        parts += _crosslevel_parts(preset, seed)
     return Excitation(tuple(p for p, _ in parts), tuple(d for _, d in parts))
 
 
@@ -82,6 +86,22 @@ def _alignment_parts(preset: Preset, seed: int | None) -> list[tuple[Component, 
         return []
     text = f'ISO 8608 class {preset.text("alignment.iso_class")} alignment'
     return [(TrackIrregularity(profile, text, 'y'), f'{text} of the guiding track, seed {seed}')]
+
+
+def _crosslevel_parts(preset: Preset, seed: int | None) -> list[tuple[Component, str]]:
+    """The running surfaces' random cross-level, realised apart from the others (its own stream)."""
+    profile = realise(
+        preset.text('crosslevel.spectrum'),  # type: ignore[arg-type]  # validated by choices
+        iso_class=preset.text('crosslevel.iso_class'),
+        scale=preset.value('crosslevel.scale'),
+        wavelength_min=preset.value('crosslevel.wavelength_min'),
+        wavelength_max=preset.value('crosslevel.wavelength_max'),
+        seed=None if seed is None else (seed, 2),
+    )
+    if profile is None:
+        return []
+    text = f'ISO 8608 class {preset.text("crosslevel.iso_class")} cross-level'
+    return [(CrossLevel(profile, text), f'{text} of the running surfaces, seed {seed}')]
 
 
 #: Wheels per axle position (left, right), in the contacts' order of every builder.
