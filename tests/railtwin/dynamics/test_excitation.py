@@ -20,6 +20,7 @@ from railtwin.dynamics import (
     sweep,
 )
 from railtwin.dynamics.irregularity import RandomProfile, realise
+from railtwin.layout import Axis
 from railtwin.units import kmh_to_mps
 
 G0 = 9.80665
@@ -86,7 +87,8 @@ def test_the_time_domain_reaches_the_frequency_domain_level_of_a_random_cross_le
     assert [type(c) for c in excitation.components] == [CrossLevel]
     v = kmh_to_mps(43)
     block = Simulator(model, excitation).step(200000, v)  # 100 s: many passes of the 50 m waves
-    for location, axis in (('bogie1/frame', 'y'), ('bogie1/air_spring_left', 'z')):
+    cases: tuple[tuple[str, Axis], ...] = (('bogie1/frame', 'y'), ('bogie1/air_spring_left', 'z'))
+    for location, axis in cases:
         steady = block.series(location, axis)[20000:]
         level = sweep(model, excitation, [v], location, axis).rms[0]
         assert float(np.sqrt(np.mean(steady**2))) == pytest.approx(level, rel=0.05), location
