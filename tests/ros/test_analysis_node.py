@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from railtwin.analysis.curving import STEADY_LIMIT
 from railtwin.bag.codec import stamp_to_ns
 from railtwin.cli.main import main as railtwin_cli
 from railtwin.topics import IMPULSE_TOPIC, SPECTRUM_TOPIC, spectrum_topic
@@ -184,3 +185,43 @@ def test_the_blows_of_a_tight_curve_are_published_where_they_happened(
     warned = [s for s in statuses if s.level == DiagnosticStatus.WARN]
     assert warned, 'the impulse status never warned'
     assert counted() == len(blows)
+
+
+@pytest.mark.ros
+def test_a_crosswind_on_straight_track_warns_with_its_place_on_the_route(
+    ros: RosRun, client: Node, tmp_path: Path
+) -> None:
+    """The micro-suspended twin (SYNTHETIC) on straight track in seed 003's strongest crosswind
+    (15 m/s), replayed into analysis_node: the steady lateral load is a WARN status on
+    /diagnostics, placed from the start of the run."""
+    sets = ['route.radius=0', 'wind.speed=15']
+    bag = tmp_path / 'wind'
+    argv = ['simulate', 'micro_suspended_monorail', *(a for s in sets for a in ('--set', s))]
+    assert railtwin_cli([*argv, '--speed-kmh', '15', '--duration', '8', '--out', str(bag)]) == 0
+    statuses: list[DiagnosticStatus] = []
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        statuses.extend(s for s in msg.status if s.name == 'analysis_node: straight track sim')
+
+    client.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+    ros.start(
+        'railtwin_analysis',
+        'analysis_node',
+        use_sim_time=True,
+        sources=['sim'],
+        preset='micro_suspended_monorail',
+        set=sets,
+    )
+    replay = start_replay(ros, bag, rate=2.0, wait_for_subscribers=['/sim/odom'])
+    spin_until(client, lambda: replay.poll() is not None, 60.0)
+    assert replay.returncode == 0
+    assert spin_until(client, lambda: any(s.level == DiagnosticStatus.WARN for s in statuses), 20.0), [
+        s.message for s in statuses[-3:]
+    ]
+    warned = next(s for s in statuses if s.level == DiagnosticStatus.WARN)
+    values = {kv.key: float(kv.value) for kv in warned.values}
+    assert abs(values['mean_mps2']) > STEADY_LIMIT
+    assert values['start_m'] == pytest.approx(0.2, abs=0.1)  # from the run's start, on the route
+    assert values['end_m'] > values['start_m'] + 5.0 * 15 / 3.6 * 0.9  # a 5 s window at 15 km/h
+    # Before the first 5 s window the status said there was none.
+    assert statuses[0].level == DiagnosticStatus.OK

@@ -54,7 +54,7 @@ class DetectorBank:
         axle_channels: frozenset[int],
         channel_places: Mapping[int, str],
         trend_locations: frozenset[int] = frozenset(),
-        channel_views: Mapping[int, tuple[str, str]] | None = None,
+        channel_views: Mapping[int, tuple[int, str, str]] | None = None,
     ) -> None:
         self.cfg = cfg
         self.candidates = candidates

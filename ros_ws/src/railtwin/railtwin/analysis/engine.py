@@ -226,7 +226,9 @@ class Analyzer:
                 for loc, i in self._loc_index.items()
                 if self._channel_places_by_loc[loc] in {'axle box', 'bogie'}
             ),
-            channel_views={ch.number: (ch.location, ch.axis) for ch in self.layout.channels},
+            channel_views={
+                ch.number: (self._loc_index[ch.location], ch.location, ch.axis) for ch in self.layout.channels
+            },
         )
 
     # -- input ---------------------------------------------------------------------------

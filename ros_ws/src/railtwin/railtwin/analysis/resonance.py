@@ -71,13 +71,14 @@ class ResonanceDetector:
         modes: Sequence[ModeLike],
         rolling_radius: float | None,
         trend_locations: frozenset[int] = frozenset(),
-        channel_views: Mapping[int, tuple[str, str]] | None = None,
+        channel_views: Mapping[int, tuple[int, str, str]] | None = None,
     ) -> None:
         self.cfg = cfg
         self.modes = _distinct_modes(modes)
         self.rolling_radius = rolling_radius
         self.trend_locations = trend_locations
-        #: Channel number -> (location, axis): which sensor view of a mode a channel reads.
+        #: Channel number -> (location index, location, axis): which sensor view of a mode the
+        #: channel reads.
         self.channel_views = dict(channel_views or {})
 
     @property
@@ -117,22 +118,12 @@ class ResonanceDetector:
         """Mode index -> (location, gain) of every location whose profile peaks at that mode."""
         assert ctx.profiles is not None
         hits: dict[int, list[tuple[int, _Gain]]] = {}
-        loc_of = dict(
-            zip(
-                column(ctx.records, 'channel').astype(int),
-                column(ctx.records, 'loc').astype(int),
-                strict=True,
-            )
-        )
+        views = [self.channel_views[c] for c in line.channels if c in self.channel_views]
         for loc in line.locations:
             prof = ctx.profiles(loc, line.wavelength)
             if prof is None:
                 continue
-            sensors = [
-                self.channel_views[c]
-                for c in line.channels
-                if loc_of.get(c) == loc and c in self.channel_views
-            ]
+            sensors = [(name, axis) for i, name, axis in views if i == loc]
             for k, mode in enumerate(self.modes):
                 if sensors and not any(_moves(mode, name, axis) for name, axis in sensors):
                     continue
