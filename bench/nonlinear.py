@@ -83,6 +83,8 @@ def _baseline(seconds: float, engine_s_per_s: float) -> dict[str, Any]:
     ivp_s = time.perf_counter() - started
     acc = np.array([rhs(tt, x)[nd:] for tt, x in zip(t, sol.y.T, strict=True)])
     y_ivp = acc @ model.output_matrix().T
+    if model.frame is not None:  # the lateral channels' specific force, as the engine reads it
+        y_ivp += model.frame(block.distance, block.speed, sol.y[:nd].T)
     y_sim = block.accel
     peak_ivp = np.max(np.abs(y_ivp), axis=0)
     peak_sim = np.max(np.abs(y_sim), axis=0)
@@ -112,6 +114,8 @@ def run_nonlinear_benchmark() -> dict[str, Any]:
     """Real-time factor, the Radau baseline and memory of the nonlinear engine (JSON-able)."""
     streamed = _streamed(10.0)
     per_s = streamed['wall_s'] / streamed['simulated_s']
+    baseline = _baseline(1.0, per_s)
+    memory = {f'tracemalloc_peak_bytes_{d:g}s': _memory(d) for d in (5.0, 20.0)}
     return {
         'case': 'micro_suspended_monorail AW0, R 12 m right curve at 15 km/h, class-A profile, '
         'Pacejka tyres, guide and stable wheels',
@@ -121,8 +125,15 @@ def run_nonlinear_benchmark() -> dict[str, Any]:
         'targets': 'RTF >= 200 on one core; >= 20x faster than Radau rtol 1e-6 at < 1 % peak deviation; '
         'memory flat',
         **streamed,
-        **_baseline(1.0, per_s),
-        **{f'tracemalloc_peak_bytes_{d:g}s': _memory(d) for d in (5.0, 20.0)},
+        **baseline,
+        **memory,
+        # Memory flat: the longer run peaks within 10 % of the shorter one.
+        'meets_target': bool(
+            streamed['realtime_factor_cpu'] >= 200  # noqa: PLR2004  # the issue's figures
+            and baseline['speedup_vs_radau'] >= 20  # noqa: PLR2004
+            and baseline['max_peak_deviation_rel'] < 0.01  # noqa: PLR2004
+            and memory['tracemalloc_peak_bytes_20s'] <= 1.1 * memory['tracemalloc_peak_bytes_5s']
+        ),
     }
 
 

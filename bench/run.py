@@ -126,7 +126,7 @@ def main() -> int:
     report['load_average_1min_at_end'] = _load()
     report['total_seconds'] = round(time.perf_counter() - started, 1)
     report['failed_sections'] = failed
-    report['targets_missed'] = [f'{n}.{p}' for n in names for p in _missed(report[n])]
+    report['targets_missed'] = [n if p == '.' else f'{n}.{p}' for n in names for p in _missed(report[n])]
     json.dump(report, sys.stdout, indent=2)
     sys.stdout.write('\n')
     return 1 if failed else 0
