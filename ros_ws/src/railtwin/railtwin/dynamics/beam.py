@@ -73,18 +73,15 @@ class BeamDeflection:
                 same = span == span[i]
                 q = (loads[:, None] * phi * same).sum(axis=0) / stiffness
                 w[i] += phi[i] * q
-        spec = np.fft.rfft(-w, axis=1)[:, 1 : _LINES + 1] * (2.0 / _GRID) * _running(model)[:, None]
+        spec = (
+            np.fft.rfft(-w, axis=1)[:, 1 : _LINES + 1] * (2.0 / _GRID) * model.contact_mask('z')[:, None]
+        )  # bends vertically
         k = 2.0 * math.pi * np.arange(1, spec.shape[1] + 1) / beam.span
         return Harmonics(k, spec.T.copy())
 
 
 def _loads(model: Model) -> FloatArray:
     return np.array([c.static_load for c in model.contacts])
-
-
-def _running(model: Model) -> FloatArray:
-    """1 for the running wheels, 0 for the guide wheels: the beam's bending is vertical."""
-    return np.array([1.0 if c.axis == 'z' else 0.0 for c in model.contacts])
 
 
 @dataclass(eq=False)
@@ -124,7 +121,7 @@ class _BeamEvaluator:
             # Quasi-static modal state for a unit modal forcing g: q = g / om^2, q' = 0.
             static.append(form.W[0, 0] / om**2)
         return cls(
-            matrix=np.diag(np.tile(_running(model), 2)),
+            matrix=np.diag(np.tile(model.contact_mask('z'), 2)),  # the running wheels only
             beam=beam,
             x=model.contact_x,
             loads=_loads(model),

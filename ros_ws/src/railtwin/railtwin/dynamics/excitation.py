@@ -178,13 +178,6 @@ def _unique_positions(model: Model, axis: ContactAxis = 'z') -> tuple[FloatArray
     return unique, matrix
 
 
-def _on_axis(model: Model, axis: ContactAxis) -> FloatArray:
-    """1 for the contacts on ``axis``, 0 for the others (n_contacts,)."""
-    mask = np.zeros(len(model.contacts))
-    mask[list(model.contacts_on(axis))] = 1.0
-    return mask
-
-
 @dataclass(frozen=True, eq=False)
 class TrackIrregularity:
     """A random track profile: vertical under the running wheels, or the guiding track's alignment.
@@ -211,7 +204,7 @@ class TrackIrregularity:
         """Every realised harmonic, shifted to each position of a contact on the axis."""
         k = self.profile.wavenumbers
         amp = self.profile.coefficients[:, None] * np.exp(1j * np.outer(k, model.contact_x))
-        return Harmonics(k, amp * _on_axis(model, self.axis)[None, :])
+        return Harmonics(k, amp * model.contact_mask(self.axis)[None, :])
 
 
 def _sides(model: Model) -> FloatArray:
@@ -374,7 +367,7 @@ class PeriodicFeature:
         # z(x) = Re sum c_h exp(i k_h (x - offset)); contact i sees x = s + x_i.
         coef = spec[keep] * np.exp(-1j * k * self.offset)
         amp = coef[:, None] * np.exp(1j * np.outer(k, model.contact_x))
-        return Harmonics(k, amp * _on_axis(model, 'z')[None, :])
+        return Harmonics(k, amp * model.contact_mask('z')[None, :])
 
 
 @dataclass(frozen=True)

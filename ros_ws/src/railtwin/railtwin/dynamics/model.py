@@ -231,6 +231,10 @@ class Model:
         """Indices of the contacts whose input is along ``axis``."""
         return tuple(i for i, c in enumerate(self.contacts) if c.axis == axis)
 
+    def contact_mask(self, axis: ContactAxis) -> FloatArray:
+        """1 for the contacts whose input is along ``axis``, 0 for the others (n_contacts,)."""
+        return np.array([1.0 if c.axis == axis else 0.0 for c in self.contacts])
+
     def index(self, dof: str) -> int:
         """Matrix index of a DOF."""
         try:

@@ -23,7 +23,7 @@ from railtwin.dynamics.excitation import (
     TrackIrregularity,
     WheelOutOfRoundness,
 )
-from railtwin.dynamics.irregularity import realise
+from railtwin.dynamics.irregularity import RandomProfile, realise
 from railtwin.dynamics.params import Param, Preset
 
 
@@ -52,14 +52,7 @@ def default_excitation(preset: Preset, *, seed: int | None = 0) -> Excitation:
     if preset.has('beam.span'):
         parts += _beam_parts(preset)
     spectrum = preset.text('irregularity.spectrum')
-    profile = realise(
-        spectrum,  # type: ignore[arg-type]  # validated by choices
-        iso_class=preset.text('irregularity.iso_class'),
-        scale=preset.value('irregularity.scale'),
-        wavelength_min=preset.value('irregularity.wavelength_min'),
-        wavelength_max=preset.value('irregularity.wavelength_max'),
-        seed=seed,
-    )
+    profile = _realised(preset, 'irregularity', seed)
     if profile is not None:
         text = (
             f'ISO 8608 class {preset.text("irregularity.iso_class")}' if spectrum == 'iso8608' else spectrum
@@ -72,16 +65,21 @@ def default_excitation(preset: Preset, *, seed: int | None = 0) -> Excitation:
     return Excitation(tuple(p for p, _ in parts), tuple(d for _, d in parts))
 
 
+def _realised(preset: Preset, key: str, seed: int | tuple[int, int] | None) -> RandomProfile | None:
+    """The random profile the preset's ``<key>.*`` spectrum, class, scale and band describe."""
+    return realise(
+        preset.text(f'{key}.spectrum'),  # type: ignore[arg-type]  # validated by choices
+        iso_class=preset.text(f'{key}.iso_class'),
+        scale=preset.value(f'{key}.scale'),
+        wavelength_min=preset.value(f'{key}.wavelength_min'),
+        wavelength_max=preset.value(f'{key}.wavelength_max'),
+        seed=seed,
+    )
+
+
 def _alignment_parts(preset: Preset, seed: int | None) -> list[tuple[Component, str]]:
     """The guiding track's random alignment, realised apart from the vertical profile (its own stream)."""
-    profile = realise(
-        preset.text('alignment.spectrum'),  # type: ignore[arg-type]  # validated by choices
-        iso_class=preset.text('alignment.iso_class'),
-        scale=preset.value('alignment.scale'),
-        wavelength_min=preset.value('alignment.wavelength_min'),
-        wavelength_max=preset.value('alignment.wavelength_max'),
-        seed=None if seed is None else (seed, 1),
-    )
+    profile = _realised(preset, 'alignment', None if seed is None else (seed, 1))
     if profile is None:
         return []
     text = f'ISO 8608 class {preset.text("alignment.iso_class")} alignment'
@@ -90,14 +88,7 @@ def _alignment_parts(preset: Preset, seed: int | None) -> list[tuple[Component, 
 
 def _crosslevel_parts(preset: Preset, seed: int | None) -> list[tuple[Component, str]]:
     """The running surfaces' random cross-level, realised apart from the others (its own stream)."""
-    profile = realise(
-        preset.text('crosslevel.spectrum'),  # type: ignore[arg-type]  # validated by choices
-        iso_class=preset.text('crosslevel.iso_class'),
-        scale=preset.value('crosslevel.scale'),
-        wavelength_min=preset.value('crosslevel.wavelength_min'),
-        wavelength_max=preset.value('crosslevel.wavelength_max'),
-        seed=None if seed is None else (seed, 2),
-    )
+    profile = _realised(preset, 'crosslevel', None if seed is None else (seed, 2))
     if profile is None:
         return []
     text = f'ISO 8608 class {preset.text("crosslevel.iso_class")} cross-level'

@@ -17,7 +17,7 @@ the axle boxes are lumped into their wheelset (they follow it vertically), and t
 under a wheelset into one track body (left and right move alike in a vertical model).
 
 Sensor points (layout locations; the vertical channels here, the lateral ones in
-:func:`_suspended_lateral` and :func:`_straddle_lateral_sensors`):
+:func:`_lateral_sensors`):
 
 - ``bogieN/axleK``: the wheelset (axle box) where the vehicle has one (slab track: the axle
   boxes follow the wheelset vertically); for the tyred monorails the bogie frame above the
@@ -194,15 +194,7 @@ def build_suspended(preset: Preset) -> Model:
         lateral_offset=preset.value('wheel.lateral_offset'),
     )
     springs, guides, lateral = _suspended_lateral(preset, dofs)
-    for j in BOGIES:
-        for side, sign in (('left', 1.0), ('right', -1.0)):
-            sensors[f'bogie{j}/air_spring_{side}'] = (
-                {
-                    **body_point(f'bogie{j}', 0.0),
-                    f'bogie{j}.roll': sign * preset.value('secondary.lateral_offset'),
-                },
-                f'bogie frame at the {side} secondary-spring seat',
-            )
+    _rolling_seats(preset, sensors, 'secondary-spring seat')
     return Model.assembled(
         preset,
         dofs,
@@ -316,36 +308,13 @@ def _suspended_lateral(
                 0.0,
             ),
         ]
-    floor_x, floor_z = preset.value('sensors.floor_offset'), -preset.value('sensors.floor_depth')
-    body_tilt = {'carbody.roll': 1.0}
-    sensors: LateralMap = {
-        'floor/mid': (lateral('carbody', 0.0, floor_z), body_tilt, 'car-body floor at x = 0, lateral'),
-        'floor/front': (
-            lateral('carbody', floor_x, floor_z),
-            body_tilt,
-            f'car-body floor at x = +{floor_x:g} m, lateral',
-        ),
-        'floor/rear': (
-            lateral('carbody', -floor_x, floor_z),
-            body_tilt,
-            f'car-body floor at x = -{floor_x:g} m, lateral',
-        ),
-    }
-    for j in BOGIES:
-        b, tilt = f'bogie{j}', {f'bogie{j}.roll': 1.0}
-        sensors[f'{b}/frame'] = (lateral(b, 0.0, 0.0), tilt, 'bogie frame centre, lateral')
-        for side in ('left', 'right'):
-            sensors[f'{b}/air_spring_{side}'] = (
-                lateral(b, 0.0, 0.0),
-                tilt,
-                'bogie frame at the secondary-spring seat, lateral',
-            )
-        for k in AXLES:
-            sensors[f'{b}/axle{k}'] = (
-                lateral(b, _axle_dx(preset, k), 0.0),
-                tilt,
-                'bogie frame above the driving-wheel axle, lateral',
-            )
+    sensors = _lateral_sensors(
+        preset,
+        -preset.value('sensors.floor_depth'),
+        floor='car-body floor',
+        seat='secondary-spring seat',
+        wheel='driving-wheel',
+    )
     return springs, tuple(guides), sensors
 
 
@@ -392,19 +361,18 @@ def build_straddle(preset: Preset) -> Model:
     heights = _StraddleHeights.of(preset, radius)
     springs = _straddle_secondary(preset, dofs, heights)
     guides = _straddle_guides(preset, heights)
-    offset = preset.value('secondary.lateral_offset')
-    for j in BOGIES:
-        for side, sign in (('left', 1.0), ('right', -1.0)):
-            sensors[f'bogie{j}/air_spring_{side}'] = (
-                {**body_point(f'bogie{j}', 0.0), f'bogie{j}.roll': sign * offset},
-                f'bogie frame at the {side} air-spring seat',
-            )
+    _rolling_seats(preset, sensors, 'air-spring seat')
     return Model.assembled(
         preset,
         dofs,
         springs,
         contacts + guides,
-        _outputs(sensors, _straddle_lateral_sensors(preset, heights)),
+        _outputs(
+            sensors,
+            _lateral_sensors(
+                preset, heights.floor, floor='car floor', seat='air-spring seat', wheel='running-wheel'
+            ),
+        ),
         rolling_radius=radius,
         beam=beam,
     )
@@ -537,21 +505,26 @@ def _straddle_guides(preset: Preset, heights: _StraddleHeights) -> tuple[Contact
     return tuple(guides)
 
 
-def _straddle_lateral_sensors(preset: Preset, heights: _StraddleHeights) -> LateralMap:
-    """Lateral channels of the straddle car: the floor, the bogie frame centres and axles."""
+def _lateral_sensors(preset: Preset, floor_z: float, *, floor: str, seat: str, wheel: str) -> LateralMap:
+    """Lateral channels of a car with body and bogie roll: floor, bogie frame centres, seats, axles.
+
+    The floor sensors sit ``floor_z`` from the car body's mass centre and tilt with its roll; the
+    bogies' are read at the frame centre's height and tilt with the frame. ``floor``, ``seat``
+    and ``wheel`` name the parts in the descriptions.
+    """
     floor_x = preset.value('sensors.floor_offset')
     body_tilt = {'carbody.roll': 1.0}
     sensors: LateralMap = {
-        'floor/mid': (lateral('carbody', 0.0, heights.floor), body_tilt, 'car floor at x = 0, lateral'),
+        'floor/mid': (lateral('carbody', 0.0, floor_z), body_tilt, f'{floor} at x = 0, lateral'),
         'floor/front': (
-            lateral('carbody', floor_x, heights.floor),
+            lateral('carbody', floor_x, floor_z),
             body_tilt,
-            f'car floor at x = +{floor_x:g} m, lateral',
+            f'{floor} at x = +{floor_x:g} m, lateral',
         ),
         'floor/rear': (
-            lateral('carbody', -floor_x, heights.floor),
+            lateral('carbody', -floor_x, floor_z),
             body_tilt,
-            f'car floor at x = -{floor_x:g} m, lateral',
+            f'{floor} at x = -{floor_x:g} m, lateral',
         ),
     }
     for j in BOGIES:
@@ -561,15 +534,26 @@ def _straddle_lateral_sensors(preset: Preset, heights: _StraddleHeights) -> Late
             sensors[f'{b}/air_spring_{side}'] = (
                 lateral(b, 0.0, 0.0),
                 tilt,
-                'bogie frame at the air-spring seat, lateral',
+                f'bogie frame at the {seat}, lateral',
             )
         for k in AXLES:
             sensors[f'{b}/axle{k}'] = (
                 lateral(b, _axle_dx(preset, k), 0.0),
                 tilt,
-                'bogie frame above the running-wheel axle, lateral',
+                f'bogie frame above the {wheel} axle, lateral',
             )
     return sensors
+
+
+def _rolling_seats(preset: Preset, sensors: SensorMap, seat: str) -> None:
+    """Give the seat sensors of a model with bogie roll their side: ``z +- secondary.lateral_offset roll``."""
+    offset = preset.value('secondary.lateral_offset')
+    for j in BOGIES:
+        for side, sign in (('left', 1.0), ('right', -1.0)):
+            sensors[f'bogie{j}/air_spring_{side}'] = (
+                {**body_point(f'bogie{j}', 0.0), f'bogie{j}.roll': sign * offset},
+                f'bogie frame at the {side} {seat}',
+            )
 
 
 def build_slab_track(preset: Preset) -> Model:
