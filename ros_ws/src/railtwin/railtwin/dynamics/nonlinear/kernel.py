@@ -43,7 +43,7 @@ import numpy as np
 from numba import njit
 
 from railtwin.dynamics.model import FloatArray
-from railtwin.dynamics.nonlinear.pacejka import aligning_moment, side_force
+from railtwin.dynamics.nonlinear.pacejka import NO_REFCOUNT, aligning_moment, side_force
 
 SPRING, CONTACT, GAP, TYRE = 0, 1, 2, 3
 N_PAR = 8
@@ -144,7 +144,7 @@ def _forces(
             f = epar[e, 0] * x + epar[e, 1] * xd + epar[e, 2]
             if c1 >= 0:
                 _apply(r1, -f * w[c1], out, rp, ri, rv)
-        elif t in {CONTACT, TYRE}:
+        elif t in (CONTACT, TYRE):  # a tuple: a set literal would allocate on every element
             s = epar[e, 2] + x
             if s > 0.0:
                 f = epar[e, 0] * s + epar[e, 1] * xd
@@ -182,8 +182,9 @@ def _forces(
         fel[e, 2] = mz
 
 
-#: Compiled :func:`_forces` (typed loosely for the type checker: numba dispatches on the arrays).
-forces: Callable[..., None] = njit(cache=True)(_forces)
+#: Compiled :func:`_forces` (typed loosely for the type checker: numba dispatches on the arrays),
+#: without reference counting: it allocates nothing.
+forces: Callable[..., None] = njit(cache=True, **NO_REFCOUNT)(_forces)
 
 
 @njit(cache=True, inline='always')

@@ -310,12 +310,18 @@ class _Frame:
             for i, (o, (body, x)) in enumerate(zip(outputs, places, strict=True))
             if o.axis == 'y'
         )
+        # The sensors share a few places along the car: the route is read once at each.
+        self._offsets = np.unique([x for _, x, _ in self.lateral])
+        self._place = np.searchsorted(self._offsets, [x for _, x, _ in self.lateral])
+        self._columns = np.array([i for i, _, _ in self.lateral], dtype=np.intp)
+        self._rolls = np.array([roll for _, _, roll in self.lateral], dtype=np.intp)
 
     def __call__(self, s: FloatArray, v: FloatArray, q: FloatArray) -> FloatArray:
         out = np.zeros((s.size, self.n_outputs))
-        for i, x, roll in self.lateral:
-            k, _, phi, _ = self.route.at(s + x)
-            out[:, i] = v * v * k * np.cos(phi) + G0 * np.sin(phi) + G0 * q[:, roll] * np.cos(phi)
+        k, _, phi, _ = self.route.at(s[None, :] + self._offsets[:, None])
+        cos, sin = np.cos(phi), np.sin(phi)
+        frame = (v * v * k * cos + G0 * sin)[self._place].T  # per sensor, by its place
+        out[:, self._columns] = frame + G0 * q[:, self._rolls] * cos[self._place].T
         return out
 
 
@@ -350,14 +356,19 @@ class _Drive:
             for b, x in bodies
         )
         self._body_y = names.index('carbody.y')
+        # Offsets along the car where the route is read: the centre, then each bogie.
+        self._offsets = np.array([0.0, *self._xb])
+        self._body_place = tuple(int(np.flatnonzero(self._offsets == x)[0]) for x, *_ in self._bodies)
 
     def __call__(self, s: FloatArray, v: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         nu, n = self.system.n_inputs, self.system.n
         W = np.zeros((s.size, 2 * nu))
         F = np.zeros((s.size, n))
-        k0, dk0, phi0, dphi0 = self.route.at(s)
+        # The route at the body centre and at each bogie, read once for the block.
+        kk, dkk, pp, dpp = self.route.at(s[None, :] + self._offsets[:, None])
+        k0, dk0, phi0, dphi0 = kk[0], dkk[0], pp[0], dpp[0]
         for j, x in enumerate(self._xb):
-            k, dk, phi, dphi = self.route.at(s + x)
+            k, dk, phi, dphi = kk[j + 1], dkk[j + 1], pp[j + 1], dpp[j + 1]
             cols = {
                 _KAPPA: (k, dk),
                 _OFFSET: (x * x * (k0 / 3.0 + k / 6.0), x * x * (dk0 / 3.0 + dk / 6.0)),
@@ -369,8 +380,8 @@ class _Drive:
                 W[:, nu + col + j] = slope * v  # d/dt = slope along s times the speed
             W[:, _SLIP + j] = v * k
         acc = np.gradient(v, t) if s.size > 1 else np.zeros_like(v)
-        for x, iy, iyaw, mass, iz in self._bodies:
-            k, dk, phi, _ = self.route.at(s + x)
+        for (_, iy, iyaw, mass, iz), j in zip(self._bodies, self._body_place, strict=True):
+            k, dk, phi = kk[j], dkk[j], pp[j]
             F[:, iy] = -mass * (v * v * k + G0 * np.sin(phi))
             F[:, iyaw] = -iz * (acc * k + v * v * dk)
         F[:, self._body_y] += self.wind.force(t)

@@ -20,11 +20,26 @@ These functions are compiled with numba so that the engine's kernel calls them d
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numba import njit
 
 from railtwin.dynamics.model import FloatArray
+
+#: Compile without the runtime's reference counting (numba's ``_nrt`` option, numba pinned in
+#: requirements.lock), for functions that allocate nothing and run in the engine's inner loop:
+#: with it, every call took and released each array argument with atomic operations (the
+#: kernel's force evaluation ran about 8 % faster without; same results to the bit).
+NO_REFCOUNT: dict[str, Any] = {'_nrt': False}
+
+_F = TypeVar('_F', bound=Callable[..., float])
+
+
+def _compiled(f: _F) -> _F:
+    return cast('_F', njit(cache=True, **NO_REFCOUNT)(f))
+
 
 #: Side-force coefficients a0..a15 (seed 003).
 A_COEFFS = np.array(
@@ -41,14 +56,14 @@ C_COEFFS = np.array(
 )  # fmt: skip
 
 
-@njit(cache=True)
+@_compiled
 def magic(x: float, b: float, c: float, d: float, e: float) -> float:
     """The magic formula ``D sin(C atan(B x - E (B x - atan(B x))))``."""
     bx = b * x
     return float(d * math.sin(c * math.atan(bx - e * (bx - math.atan(bx)))))
 
 
-@njit(cache=True)
+@_compiled
 def side_force(alpha_deg: float, fz_kn: float, gamma_deg: float, a: FloatArray) -> float:
     """Side force Fy (N) at a slip angle (deg), load (kN) and camber (deg)."""
     if fz_kn <= 0.0:
@@ -64,7 +79,7 @@ def side_force(alpha_deg: float, fz_kn: float, gamma_deg: float, a: FloatArray) 
     return float(magic(alpha_deg + sh, b, c, d, e) + sv)
 
 
-@njit(cache=True)
+@_compiled
 def longitudinal_force(slip_pct: float, fz_kn: float, b_: FloatArray) -> float:
     """Longitudinal force Fx (N) at a longitudinal slip (percent) and load (kN)."""
     if fz_kn <= 0.0:
@@ -78,7 +93,7 @@ def longitudinal_force(slip_pct: float, fz_kn: float, b_: FloatArray) -> float:
     return float(magic(slip_pct + sh, b, c, d, e))
 
 
-@njit(cache=True)
+@_compiled
 def aligning_moment(alpha_deg: float, fz_kn: float, gamma_deg: float, c_: FloatArray) -> float:
     """Aligning moment Mz (N m) at a slip angle (deg), load (kN) and camber (deg)."""
     if fz_kn <= 0.0:
