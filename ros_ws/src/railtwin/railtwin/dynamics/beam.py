@@ -138,21 +138,30 @@ class _BeamEvaluator:
         beam = self.beam
         h = 1.0 / self.sample_rate
         foh = FohModes.of(self.lam_b, h)
-        pos = distance[None, :] + self.x[:, None]
+        # The beam moves only the running wheels (the guide wheels' rows stay zero, as the
+        # matrix has them), and it is evaluated once per position along the car: the left and
+        # right wheels of an axle share theirs (the sines were most of a block's time).
+        rows = np.flatnonzero(self.matrix.diagonal()[: self.x.size])
+        places, where = np.unique(self.x[rows], return_inverse=True)
+        pos = distance[None, :] + places[:, None]
         span_f, xi = np.divmod(pos, beam.span)
         span = span_f.astype(np.int64)
+        # A slot starts on a new span when any wheel reaches it (a guide wheel leads the
+        # running wheels: the span is then still at rest when the first load arrives).
+        every = np.floor_divide(distance[None, :] + self.x[:, None], beam.span).astype(np.int64)
         modes = np.arange(1, beam.n_modes + 1)
-        phi = np.sin(modes[:, None, None] * math.pi * xi[None] / beam.span)  # (m, nc, N)
+        phi = np.sin(modes[:, None, None] * math.pi * xi[None] / beam.span)  # (m, places, N)
         dphi = (modes[:, None, None] * math.pi / beam.span) * np.cos(
             modes[:, None, None] * math.pi * xi[None] / beam.span
         )
         gain = 2.0 / (beam.mass_per_length * beam.span)
         u = np.zeros_like(pos)
         du = np.zeros_like(pos)
+        loads = self.loads[rows]
         for parity, slot in enumerate(self.slots):
             on = (span % 2) == parity
-            forcing = gain * np.einsum('i,mit->mt', self.loads, phi * on[None])
-            active = np.where(on, span, np.iinfo(np.int64).min).max(axis=0)
+            forcing = gain * np.einsum('i,mit->mt', loads, (phi * on[None])[:, where])
+            active = np.where(every % 2 == parity, every, np.iinfo(np.int64).min).max(axis=0)
             eta = self._run_slot(slot, active, forcing, foh)
             q = np.real(self.v0[:, None] * eta)
             qd = np.real(self.v1[:, None] * eta)
@@ -162,7 +171,10 @@ class _BeamEvaluator:
             u = np.where(on, -w, u)
             du = np.where(on, -(wt + speed[None, :] * wx), du)
         self.last_distance = float(distance[-1])
-        return np.concatenate([u, du])
+        out = np.zeros((2 * self.x.size, distance.size))
+        out[rows] = u[where]
+        out[self.x.size + rows] = du[where]
+        return out
 
     def _run_slot(self, slot: _Slot, active: np.ndarray, forcing: FloatArray, foh: FohModes) -> ComplexArray:
         none = np.iinfo(np.int64).min
