@@ -277,6 +277,7 @@ def run_dynamics_benchmark() -> dict[str, Any]:
             'suspended_monorail': 'RTF >= 2000 (every mode run), >= 100x faster than RK45 at equal accuracy '
             '(set for the vertical model); with its lateral plane (issue 16): RTF >= 1000, every mode run',
             'high_speed_slab_track': 'RTF >= 100',
+            'straddle_monorail': 'with its lateral plane (issue 16): RTF >= 1000, every mode run',
             'memory': 'flat as the duration grows',
         },
         'headline': 'realtime factors with every mode of the model run (an excitation that reaches all '
@@ -316,6 +317,8 @@ def run_dynamics_benchmark() -> dict[str, Any]:
         target['meets_lateral_target'] = bool(target['all_modes']['realtime_factor_cpu'] >= 1000)  # noqa: PLR2004
         slab = report['high_speed_slab_track']
         slab['meets_target'] = bool(slab['all_modes']['realtime_factor_cpu'] >= 100)  # noqa: PLR2004
+        straddle = report['straddle_monorail']
+        straddle['meets_target'] = bool(straddle['all_modes']['realtime_factor_cpu'] >= 1000)  # noqa: PLR2004
     return report
 
 
