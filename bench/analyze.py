@@ -15,8 +15,8 @@ shared machine; the load average is recorded beside it):
   findings and numbers, which the section checks (``same_outcome``);
 - ``command``: ``railtwin analyze BAG --json`` as a child process (start-up and imports
   included, ``OPENBLAS_NUM_THREADS=1``): recorded seconds / child CPU seconds; ``startup_cpu_s``
-  is the CPU time of ``railtwin --version`` (every subcommand module imported), which a longer
-  run spreads over more data.
+  is the CPU time of ``railtwin analyze --help`` (the interpreter and the analyze command's
+  imports; no other subcommand's module is loaded), which a longer run spreads over more data.
 
 Target (issue 18): 200x real time on one core.
 """
@@ -100,7 +100,7 @@ def run_analyze_benchmark() -> dict[str, Any]:
             ref.outcome.as_json(), sort_keys=True
         )
         command = [sys.executable, '-m', 'railtwin.cli.main']
-        startup = [_child_cpu([*command, '--version']) for _ in range(REPEATS)]
+        startup = [_child_cpu([*command, 'analyze', '--help']) for _ in range(REPEATS)]
         whole = [_child_cpu([*command, 'analyze', str(bag), *OPTIONS, '--json']) for _ in range(REPEATS)]
     in_process = _figures(fast_cpu)
     cmd = _figures(whole)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.signal
+from railtwin.analysis.config import WINDOW_TYPES
 from railtwin.analysis.spectra import (
     amplitude_spectrum,
     band_lines,
@@ -12,6 +13,7 @@ from railtwin.analysis.spectra import (
     dominant,
     find_peaks,
     welch_psd,
+    window_values,
 )
 
 FS = 2000.0
@@ -22,6 +24,15 @@ def _tone(freq: float, amp: float, seconds: float, *, noise: float = 0.0, seed: 
     t = np.arange(round(seconds * FS)) / FS
     x = amp * np.sin(2 * np.pi * freq * t + 0.3) + noise * rng.standard_normal(t.size)
     return x.astype(np.float32)[:, None]
+
+
+@pytest.mark.parametrize('window', WINDOW_TYPES)
+def test_windows_are_scipys_periodic_windows_to_the_bit(window: str) -> None:
+    for n in (1, 2, 3, 8, 999, 2000, 4000, 8192):
+        ref = np.asarray(scipy.signal.get_window(window, n, fftbins=True), dtype=np.float32)
+        got = window_values(window, n)
+        assert got.dtype == np.float32
+        np.testing.assert_array_equal(got, ref, err_msg=f'{window} of {n} samples')
 
 
 @pytest.mark.parametrize('window', ['hann', 'hamming', 'blackman'])

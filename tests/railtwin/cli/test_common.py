@@ -12,3 +12,20 @@ from railtwin.cli.common import json_text
 def test_non_finite_numbers_become_null_and_numpy_values_plain() -> None:
     data = {'inf': math.inf, 'nan': [math.nan, 1.5], 'np': np.float64(-math.inf), 'arr': np.arange(2)}
     assert json.loads(json_text(data)) == {'inf': None, 'nan': [None, 1.5], 'np': None, 'arr': [0, 1]}
+
+
+def _commands(argv: list[str]) -> list[str]:
+    """The subcommands of the parser built for ``argv``."""
+    from railtwin.cli.main import build_parser  # noqa: PLC0415
+
+    parser = build_parser(argv)
+    return [name for a in parser._actions if a.dest == 'command' for name in a.choices or ()]
+
+
+def test_a_subcommand_loads_its_own_module_only() -> None:
+    """``railtwin layout`` builds no other subcommand (their modules load numba and scipy.signal)."""
+    every = _commands([])
+    assert {'analyze', 'simulate', 'layout', 'campaign'} <= set(every)
+    assert _commands(['layout', '--json']) == ['layout']
+    assert _commands(['-h']) == every  # the help lists them all
+    assert _commands(['nosuch']) == every  # argparse names the choices

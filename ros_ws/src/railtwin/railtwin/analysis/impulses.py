@@ -36,9 +36,9 @@ from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
-from scipy import signal
 
 from railtwin.analysis.config import ImpulseConfig
+from railtwin.analysis.iir import Biquad, butter2_highpass
 from railtwin.blocks import AccelBlock
 from railtwin.errors import RailtwinError
 
@@ -151,8 +151,8 @@ class ImpulseWatch:
         self._open: _Open | None = None
         self._next_index = -1
         self._origin = (0, 0)  # (sample index, stamp ns) of the stream's time base
-        self._sos: npt.NDArray[np.float64] = np.zeros((1, 6))
-        self._zi: npt.NDArray[np.float64] = np.zeros((2, 0))
+        self._ba: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] = (np.zeros(3), np.ones(3))
+        self._filter: Biquad | None = None  # made at the first sample after a (re)start
         self._ms: npt.NDArray[np.float64] = np.zeros(0)
         self._last: npt.NDArray[np.float64] = np.zeros(0)  # last finite sample per channel
         self._learnt = 0  # background samples learnt since the start
@@ -195,11 +195,9 @@ class ImpulseWatch:
         first_index = self._next_index - self._held_samples
         x = self._held(np.concatenate(self._blocks).astype(np.float64))
         self._blocks, self._held_samples = [], 0
-        b, a = self._sos[0, :3], self._sos[0, 3:]
-        if self._learnt == 0:  # the filter as if the first sample had always been there
-            self._zi = signal.lfilter_zi(b, a)[:, None] * x[0][None, :]
-        # One second-order section: lfilter runs it as sosfilt would, at less per-call cost.
-        y, self._zi = signal.lfilter(b, a, x, axis=0, zi=self._zi)
+        if self._filter is None:  # the filter as if the first sample had always been there
+            self._filter = Biquad(*self._ba, first=x[0])
+        y = self._filter.run(x)
         cfg = self.config
         sigma = np.sqrt(self._ms)
         armed = self._learnt >= self._warmup
@@ -266,8 +264,12 @@ class ImpulseWatch:
         self._rate = fs
         self._channels = block.channels
         self._axes = tuple(str(a) for a in block.axes)
-        self._sos = signal.butter(2, cfg.highpass_hz, 'highpass', fs=fs, output='sos')
-        self._zi = np.zeros((2, len(block.channels)))
+        try:
+            self._ba = butter2_highpass(cfg.highpass_hz, fs)
+        except ValueError as err:
+            msg = f'/{self.source}/{self.location}: impulse search: {err}'
+            raise RailtwinError(msg) from err
+        self._filter = None
         self._ms = np.zeros(len(block.channels))
         self._last = np.zeros(len(block.channels))
         self._learnt = 0

@@ -1,7 +1,7 @@
 """Spectra of one window of samples, vectorised over the channels of a location.
 
 Symbols: x the samples of a window, shape (N, c) (m/s^2); fs the sampling rate (Hz);
-w the window function (scipy.signal.get_window); delta_f = fs / N (Hz).
+w the window function (the periodic windows of scipy.signal.get_window); delta_f = fs / N (Hz).
 
 - Welch PSD ((m/s^2)^2/Hz): segments of ``nperseg`` samples, ``noverlap`` overlap, the
   mean of each segment removed, density scaling, mean over segments; the same numbers as
@@ -22,7 +22,6 @@ from functools import lru_cache
 import numpy as np
 import numpy.typing as npt
 import scipy.fft
-import scipy.signal
 
 from railtwin.analysis.config import WindowType
 
@@ -50,10 +49,34 @@ def column_means(x: F32) -> F32:
     return np.asarray(_ones(x.shape[0]) @ x, dtype=np.float32) / np.float32(x.shape[0])
 
 
+#: Every window is a sum of cosines, w = sum_k a_k cos(k phi), phi from -pi to pi: the
+#: coefficients of scipy.signal.windows (hann and hamming as general_hamming(alpha), that is
+#: [alpha, 1 - alpha]). Computed here as scipy does, because importing scipy.signal costs
+#: 0.7 CPU-s at every start for these six formulas (``get_window`` gives the same values, tested).
+_COSINE_TERMS: dict[WindowType, tuple[float, ...]] = {
+    'hann': (0.5, 1.0 - 0.5),
+    'hamming': (0.54, 1.0 - 0.54),
+    'blackman': (0.42, 0.50, 0.08),
+    'blackmanharris': (0.35875, 0.48829, 0.14128, 0.01168),
+    'flattop': (0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368),
+    'boxcar': (1.0,),
+}
+
+
 @lru_cache(maxsize=32)
 def window_values(kind: WindowType, n: int) -> F32:
-    """The periodic window ``kind`` of ``n`` samples (scipy.signal.get_window), float32."""
-    return np.asarray(scipy.signal.get_window(kind, n, fftbins=True), dtype=np.float32)
+    """The periodic window ``kind`` of ``n`` samples (``scipy.signal.get_window(kind, n)``), float32.
+
+    Periodic: the symmetric window of n + 1 samples without its last, as for FFT bins.
+    """
+    terms = _COSINE_TERMS[kind]
+    if n <= 1:  # scipy's guard: a window of one sample is that sample
+        return np.ones(max(n, 0), dtype=np.float32)
+    phi = np.linspace(-np.pi, np.pi, n + 1)
+    w = np.zeros(n + 1)
+    for k, a in enumerate(terms):
+        w += a * np.cos(k * phi)
+    return np.asarray(w[:n], dtype=np.float32)
 
 
 def segment_fft(

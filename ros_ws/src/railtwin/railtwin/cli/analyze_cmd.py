@@ -39,7 +39,6 @@ from railtwin.errors import BagError, RailtwinError
 from railtwin.fielddata.importer import RATE_OVERRIDE_KEY
 from railtwin.layout import load_layout
 from railtwin.odometry import OdomSample
-from railtwin.report.fixes import Fix, ranked_fixes
 from railtwin.report.outcome import Outcome, is_synthetic, verdict_lines
 from railtwin.report.plots import PlotInput
 from railtwin.text import printable
@@ -47,6 +46,7 @@ from railtwin.topics import ACCEL_BLOCK_TYPE, ODOMETRY_TYPE, odom_topic, parse_a
 
 if TYPE_CHECKING:
     from railtwin.dynamics.nonlinear.route import Route
+    from railtwin.report.fixes import Fix
 
 ORDER = 60
 IMU_TYPE = 'sensor_msgs/msg/Imu'
@@ -362,19 +362,20 @@ def _feed(
     peaks: PeakCollector,
 ) -> None:
     next_poll: int | None = None
+    sources: dict[str, str] = {}  # topic -> its source (measured, sim), parsed once per topic
     with progress(total, desc='analyze', unit='msg', enabled=None if not args.json else False) as bar:
         for t, topic, _, record in events:
             bar.update(1)
+            source = sources.get(topic)
+            if source is None:
+                source = sources[topic] = topic.strip('/').split('/')[0]
             if isinstance(record, OdomSample):
-                analyzer.feed_odom(topic.strip('/').split('/')[0], record)
-                history.add_odom(topic.strip('/').split('/')[0], record)
+                analyzer.feed_odom(source, record)
+                history.add_odom(source, record)
                 continue
-            block = record
-            parsed = parse_accel_topic(topic)
-            assert parsed is not None  # only block topics are read
-            analyzer.feed_block(parsed[0], block)
-            history.add_block(parsed[0], block)
-            peaks.add(parsed[0], block)
+            analyzer.feed_block(source, record)
+            history.add_block(source, record)
+            peaks.add(source, record)
             if next_poll is None:
                 next_poll = t + round(POLL_S * NS_PER_S)
             if t >= next_poll:
@@ -402,6 +403,8 @@ def _outcome(
     fixes: list[Fix] = []
     source = 'no twin preset given (--twin): no what-if to predict'
     if args.twin:
+        from railtwin.report.fixes import ranked_fixes  # noqa: PLC0415  # the dynamics core: only with --twin
+
         where = verdict.where[0] if verdict.where else 'floor/mid'
         fixes, source = ranked_fixes(args.twin, args.overrides, args.bag, where)
     synthetic, note = is_synthetic(custom_data)

@@ -27,29 +27,41 @@ EXIT_INTERRUPTED = 130
 ERROR_LIMIT = 600
 
 
-def command_modules() -> list[ModuleType]:
-    """The subcommand modules, in the order ``--help`` lists them."""
+def command_modules(only: str | None = None) -> list[ModuleType]:
+    """The subcommand modules, in the order ``--help`` lists them (``only``: that one alone).
+
+    A subcommand ``NAME`` lives in ``NAME_cmd``; ``only`` naming none of them gives them all.
+    """
     names = [m.name for m in pkgutil.iter_modules(railtwin.cli.__path__) if m.name.endswith('_cmd')]
+    if f'{only}_cmd' in names:
+        names = [f'{only}_cmd']
     modules = [importlib.import_module(f'railtwin.cli.{name}') for name in names]
     return sorted(modules, key=lambda m: (getattr(m, 'ORDER', 100), m.__name__))
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every subcommand."""
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser with every subcommand, or with the one ``argv`` names.
+
+    Only the module of the subcommand being run is imported: the others would load what they
+    need (the dynamics core, numba, scipy.signal) for nothing, about a CPU-second at every start.
+    ``--help`` and a name that is no subcommand get them all (argparse lists the choices).
+    """
     parser = argparse.ArgumentParser(
         prog='railtwin',
         description='Digital twin for railway and monorail field tests: layout, bags, simulation, analysis.',
     )
     parser.add_argument('--version', action='version', version=f'railtwin {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
-    for module in command_modules():
+    chosen = next((a for a in argv or () if not a.startswith('-')), None)
+    for module in command_modules(chosen):
         module.register(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one subcommand; returns the exit code."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))

@@ -29,7 +29,6 @@ from railtwin.dynamics import (
     default_excitation,
     load_speed_profile,
 )
-from railtwin.dynamics.coupled import StreamSimulator, simulator_for
 from railtwin.dynamics.excitation import Excitation
 from railtwin.dynamics.params import Preset
 from railtwin.dynamics.speed import SpeedProfile
@@ -41,6 +40,7 @@ from railtwin.topics import accel_topic, odom_topic
 from railtwin.units import kmh_to_mps
 
 if TYPE_CHECKING:
+    from railtwin.dynamics.coupled import StreamSimulator
     from railtwin.dynamics.nonlinear import NonlinearSimulator
     from railtwin.dynamics.nonlinear.events import ContactEvents
 
@@ -141,6 +141,8 @@ def _simulator(
             msg = f'--route {args.route}: preset {preset.name} is a vertical model without curves'
             raise RailtwinError(msg)
         # The straddle preset runs its train and beams as one system, as sim_node does.
+        from railtwin.dynamics.coupled import simulator_for  # noqa: PLC0415  # numba: not for --help
+
         linear = simulator_for(preset, excitation, sample_rate=args.rate, seed=args.seed, wheel_loads=True)
         return linear, [], None
     from railtwin.dynamics.nonlinear import NonlinearSimulator  # noqa: PLC0415  # numba only here

@@ -22,7 +22,6 @@ from fractions import Fraction
 
 import numpy as np
 import numpy.typing as npt
-from scipy.signal import resample_poly
 
 from railtwin.fielddata.errors import FieldDataError
 
@@ -68,6 +67,8 @@ class Resampler:
         e0 = max(0, ((start * self.down // self.up - self.margin) // self.down) * self.down)
         e1 = end if final else min(end, core_end + self.margin)
         ext = self._buf[e0 - self._buf_start : e1 - self._buf_start]
+        from scipy.signal import resample_poly  # noqa: PLC0415  # 0.7 CPU-s to import: only when resampling
+
         y = resample_poly(ext, self.up, self.down, axis=0)
         j0 = start - e0 * self.up // self.down
         out = np.asarray(y[j0 : j0 + out_end - start], dtype=np.float64)

@@ -13,10 +13,12 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from railtwin.calibration.mitigate import Ranking, rank_fixes, speed_history
-from railtwin.dynamics import load_preset
 from railtwin.errors import RailtwinError
+
+if TYPE_CHECKING:  # the solver and the presets load scipy.signal and numba: only when ranking
+    from railtwin.calibration.mitigate import Ranking
 
 
 @dataclass(frozen=True)
@@ -116,6 +118,9 @@ def ranked_fixes(
     Raises:
         RailtwinError: The preset cannot be loaded.
     """
+    from railtwin.calibration.mitigate import rank_fixes, speed_history  # noqa: PLC0415
+    from railtwin.dynamics import load_preset  # noqa: PLC0415
+
     preset = load_preset(preset_name, list(overrides))
     try:
         history = speed_history(bag)
