@@ -12,6 +12,7 @@ from railtwin.analysis.spectra import (
     decimate_peaks,
     dominant,
     find_peaks,
+    segment_fft,
     welch_psd,
     window_values,
 )
@@ -33,6 +34,25 @@ def test_windows_are_scipys_periodic_windows_to_the_bit(window: str) -> None:
         got = window_values(window, n)
         assert got.dtype == np.float32
         np.testing.assert_array_equal(got, ref, err_msg=f'{window} of {n} samples')
+
+
+def test_channels_given_as_rows_give_the_same_numbers() -> None:
+    """The engine stacks channels as rows (c, N): the spectra are those of (N, c), to the bit."""
+    rng = np.random.default_rng(4)
+    x = rng.standard_normal((8000, 5)).astype(np.float32)  # synthetic noise
+    rows = np.ascontiguousarray(x.T)
+    f, a = amplitude_spectrum(x, FS, lines=90)
+    f_r, a_r = amplitude_spectrum(rows, FS, lines=90, rows=True)
+    np.testing.assert_array_equal(f, f_r)
+    np.testing.assert_array_equal(a, a_r)
+    centred = x - x.mean(axis=0, dtype=np.float32)[None, :]  # as the engine hands them over
+    _, a_c = amplitude_spectrum(centred, FS, lines=90, centred=True)
+    _, a_cr = amplitude_spectrum(np.ascontiguousarray(centred.T), FS, lines=90, centred=True, rows=True)
+    np.testing.assert_array_equal(a_c, a_cr)
+    s = segment_fft(x, nperseg=4000, noverlap=2000, detrend=False)
+    s_r = segment_fft(rows, nperseg=4000, noverlap=2000, detrend=False, rows=True)
+    assert s.shape == s_r.shape == (3, 2001, 5)
+    np.testing.assert_array_equal(s, s_r)
 
 
 @pytest.mark.parametrize('window', ['hann', 'hamming', 'blackman'])

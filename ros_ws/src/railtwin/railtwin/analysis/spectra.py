@@ -80,17 +80,27 @@ def window_values(kind: WindowType, n: int) -> F32:
 
 
 def segment_fft(
-    x: F32, *, nperseg: int, noverlap: int, window: WindowType = 'hann', detrend: bool = True
+    x: F32,
+    *,
+    nperseg: int,
+    noverlap: int,
+    window: WindowType = 'hann',
+    detrend: bool = True,
+    rows: bool = False,
 ) -> npt.NDArray[np.complex64]:
     """Windowed FFT of every Welch segment of every column, shape (segments, nperseg // 2 + 1, c).
 
     With ``detrend`` the mean of each segment is removed first (scipy's
     ``detrend='constant'``); the engine removes the window's mean once instead, which differs
-    only in the lowest lines of each segment.
+    only in the lowest lines of each segment. ``rows``: ``x`` is given channel by row, (c, N)
+    (the same numbers come out).
     """
     w = window_values(window, nperseg)
     step = nperseg - noverlap
-    segs = np.lib.stride_tricks.sliding_window_view(x, nperseg, axis=0)[::step]  # (s, c, nperseg)
+    if rows:
+        segs = np.lib.stride_tricks.sliding_window_view(x, nperseg, axis=1)[:, ::step].transpose(1, 0, 2)
+    else:
+        segs = np.lib.stride_tricks.sliding_window_view(x, nperseg, axis=0)[::step]  # (s, c, nperseg)
     if detrend:
         segs = segs - segs.mean(axis=-1, keepdims=True)
     spec = scipy.fft.rfft(segs * w, axis=-1)
@@ -142,7 +152,13 @@ def coherence_from_segments(sx: npt.NDArray[np.complex64], sy: npt.NDArray[np.co
 
 
 def amplitude_spectrum(
-    x: F32, fs: float, *, window: WindowType = 'hann', centred: bool = False, lines: int | None = None
+    x: F32,
+    fs: float,
+    *,
+    window: WindowType = 'hann',
+    centred: bool = False,
+    lines: int | None = None,
+    rows: bool = False,
 ) -> tuple[F64, F32]:
     """Single-sided amplitude spectrum of every column over the whole window.
 
@@ -153,11 +169,15 @@ def amplitude_spectrum(
         centred: True when the mean of every column was already removed.
         lines: Only the first ``lines`` lines (from DC); None: every line. The analysis
             bands use a few per cent of the lines of a 2 kHz stream.
+        rows: ``x`` is given channel by row, (c, N), C-contiguous: the layout the FFT runs
+            along, so no transposed copy is made (the same numbers come out).
 
     Returns:
         Frequencies (Hz), shape (N // 2 + 1,) or (lines,), and amplitudes (m/s^2), shape
         (nf, c).
     """
+    if rows:  # a view (N, c) of the rows; a copy when the means are taken here, as from (N, c)
+        x = x.T if centred else np.ascontiguousarray(x.T)
     n = x.shape[0]
     w = window_values(window, n)
     if not centred:

@@ -146,6 +146,28 @@ def analyse_window(
     return analyse_windows([one], fs, band, window=window, peak_snr=peak_snr, peak_count=peak_count)[0]
 
 
+def _centred_rows(inputs: Sequence[WindowInput]) -> tuple[F32, npt.NDArray[np.float64]]:
+    """The windows' channels as rows (c, N) with their means removed, and every channel's RMS.
+
+    Stacked channel by row because the FFTs run along rows: the windows (N, c) are copied in
+    transposed, which costs a tenth of stacking them side by side (inner loops of c = 3
+    elements). The mean is taken one window at a time (BLAS sums a wider matrix in another
+    order, which would make a window's numbers depend, in the last bits, on the windows beside
+    it); the mean square is summed along each row in float64 (numpy's pairwise sum).
+    """
+    n = inputs[0].x.shape[0]
+    out = np.empty((sum(w.x.shape[1] for w in inputs), n), dtype=np.float32)
+    rms = np.empty(out.shape[0], dtype=np.float64)
+    c0 = 0
+    for w in inputs:
+        rows = out[c0 : c0 + w.x.shape[1]]
+        rows[...] = w.x.T
+        rows -= column_means(w.x)[:, None]
+        rms[c0 : c0 + rows.shape[0]] = np.sqrt(np.square(rows).sum(axis=1, dtype=np.float64) / n)
+        c0 += rows.shape[0]
+    return out, rms
+
+
 def analyse_windows(
     inputs: Sequence[WindowInput],
     fs: float,
@@ -161,17 +183,13 @@ def analyse_windows(
     transformed together (one FFT call instead of one a window: the cost of a window is mostly
     call overhead), then cut apart again; the results are those of one window at a time.
     """
-    # The mean and the RMS one window at a time (BLAS sums a wider matrix in another order,
-    # which would make a window's numbers depend, in the last bits, on the windows beside it).
-    centred = [w.x - column_means(w.x)[None, :] for w in inputs]
-    rms = np.concatenate([np.sqrt(column_means(c * c).astype(np.float64)) for c in centred])
-    xm = centred[0] if len(inputs) == 1 else np.concatenate(centred, axis=1)
+    xm, rms = _centred_rows(inputs)
     nperseg = band.samples(band.segment_s, fs)
     noverlap = min(nperseg - 1, round(band.overlap * nperseg))
-    f_all = scipy.fft.rfftfreq(xm.shape[0], 1.0 / fs)  # the amplitude spectrum's lines
+    f_all = scipy.fft.rfftfreq(xm.shape[1], 1.0 / fs)  # the amplitude spectrum's lines
     top = int(np.searchsorted(f_all, band.f_high, side='right')) + 2
-    freqs, amp = amplitude_spectrum(xm, fs, window=window, centred=True, lines=top)
-    spec = segment_fft(xm, nperseg=nperseg, noverlap=noverlap, window=window, detrend=False)
+    freqs, amp = amplitude_spectrum(xm, fs, window=window, centred=True, lines=top, rows=True)
+    spec = segment_fft(xm, nperseg=nperseg, noverlap=noverlap, window=window, detrend=False, rows=True)
     seg_f_all = np.fft.rfftfreq(nperseg, 1.0 / fs).astype(np.float64)
     seg_top = int(np.searchsorted(seg_f_all, band.f_high, side='right')) + 2
     seg_lines = band_lines(seg_f_all, band.f_low, band.f_high)
@@ -185,7 +203,7 @@ def analyse_windows(
         all_peaks = list(found)
     else:  # no window of a source the detectors look at
         dom_f, dom_a = dominant_all(amp, df, lines)
-        all_peaks = [None] * xm.shape[1]
+        all_peaks = [None] * xm.shape[0]
     out = []
     c0 = 0
     for w in inputs:
