@@ -123,12 +123,15 @@ class TimeHistory:
         # Each run of equal bucket index is reduced at once; a bucket met twice (a stream that
         # went back in time) is accumulated twice, as the reductions are order-free.
         starts = np.flatnonzero(np.concatenate(([True], idx[1:] != idx[:-1])))
-        squares = x * x
+        # Channel by row: reduceat then runs along contiguous rows, 3-4 times faster than down
+        # three columns, with the same numbers (the same sums in the same order).
+        xt = np.ascontiguousarray(x.T)
+        squares = xt * xt
         if np.isnan(squares).any():
             squares[np.isnan(squares)] = 0.0  # NaN samples count, but add nothing (nansum)
-        lo = np.fmin.reduceat(x, starts, axis=0)
-        hi = np.fmax.reduceat(x, starts, axis=0)
-        sq = np.add.reduceat(squares, starts, axis=0)
+        lo = np.fmin.reduceat(xt, starts, axis=1).T
+        hi = np.fmax.reduceat(xt, starts, axis=1).T
+        sq = np.add.reduceat(squares, starts, axis=1).T
         counts = np.diff(np.append(starts, idx.size)).tolist()
         for k, b in enumerate(idx[starts].tolist()):
             env.lo[b] = np.fmin(env.lo[b], lo[k])
