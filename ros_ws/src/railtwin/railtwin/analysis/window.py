@@ -179,9 +179,10 @@ def analyse_windows(
 ) -> list[WindowResult]:
     """:func:`analyse_window` of several windows of one length, band and rate, in one pass.
 
-    Every step works column by column, so the columns of all the windows are stacked and
-    transformed together (one FFT call instead of one a window: the cost of a window is mostly
-    call overhead), then cut apart again; the results are those of one window at a time.
+    Every step works channel by channel, so the channels of all the windows are stacked (as
+    rows, :func:`_centred_rows`) and transformed together (one FFT call instead of one a window:
+    the cost of a window is mostly call overhead), then cut apart again; the results are those
+    of one window at a time.
     """
     xm, rms = _centred_rows(inputs)
     nperseg = band.samples(band.segment_s, fs)
