@@ -16,9 +16,12 @@ shared machine; the load average is recorded beside it):
 - ``command``: ``railtwin analyze BAG --json`` as a child process (start-up and imports
   included, ``OPENBLAS_NUM_THREADS=1``): recorded seconds / child CPU seconds; ``startup_cpu_s``
   is the CPU time of ``railtwin analyze --help`` (the interpreter and the analyze command's
-  imports; no other subcommand's module is loaded), which a longer run spreads over more data.
+  imports; no other subcommand's module is loaded), which a longer run spreads over more data;
+- ``command_long_run``: the same command once on a SYNTHETIC run of ``LONG_SECONDS`` (the
+  20-minute run of issue 18, 357 MB of MCAP): start-up weighs less there, the detectors more
+  (their evidence ring is full), so it is the figure a day's recording gets.
 
-Target (issue 18): 200x real time on one core.
+Target (issue 18): 200x real time on one core, on both runs.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from __future__ import annotations
 import json
 import os
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -42,6 +46,8 @@ from railtwin.campaign.task import analysis_options
 from railtwin.cli import analyze_cmd
 
 SECONDS = 120.0
+#: The long run (s): the 20-minute recording of issue 18.
+LONG_SECONDS = 1200.0
 REPEATS = 3
 OPTIONS = ['--rolling-radius', '0.263']
 TARGET_X_REALTIME = 200.0
@@ -102,6 +108,10 @@ def run_analyze_benchmark() -> dict[str, Any]:
         command = [sys.executable, '-m', 'railtwin.cli.main']
         startup = [_child_cpu([*command, 'analyze', '--help']) for _ in range(REPEATS)]
         whole = [_child_cpu([*command, 'analyze', str(bag), *OPTIONS, '--json']) for _ in range(REPEATS)]
+        shutil.rmtree(bag)  # the disk holds one run at a time
+        long_bag = Path(tmp) / 'long'
+        write_bag(long_bag, 1, LONG_SECONDS)
+        long_cpu = _child_cpu([*command, 'analyze', str(long_bag), *OPTIONS, '--json'])
     in_process = _figures(fast_cpu)
     cmd = _figures(whole)
     return {
@@ -119,6 +129,13 @@ def run_analyze_benchmark() -> dict[str, Any]:
             'startup_cpu_s': round(min(startup), 3),
             'target_x_realtime': TARGET_X_REALTIME,
             'meets_target': cmd['x_realtime_best'] >= TARGET_X_REALTIME,
+        },
+        'command_long_run': {
+            'seconds_of_data': LONG_SECONDS,
+            'cpu_s': round(long_cpu, 3),
+            'x_realtime': round(LONG_SECONDS / long_cpu, 1),
+            'target_x_realtime': TARGET_X_REALTIME,
+            'meets_target': LONG_SECONDS / long_cpu >= TARGET_X_REALTIME,
         },
     }
 
