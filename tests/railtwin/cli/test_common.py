@@ -6,7 +6,10 @@ import json
 import math
 
 import numpy as np
+import pytest
+from railtwin import __version__
 from railtwin.cli.common import json_text
+from railtwin.cli.main import build_parser, main
 
 
 def test_non_finite_numbers_become_null_and_numpy_values_plain() -> None:
@@ -16,8 +19,6 @@ def test_non_finite_numbers_become_null_and_numpy_values_plain() -> None:
 
 def _commands(argv: list[str]) -> list[str]:
     """The subcommands of the parser built for ``argv``."""
-    from railtwin.cli.main import build_parser  # noqa: PLC0415
-
     parser = build_parser(argv)
     return [name for a in parser._actions if a.dest == 'command' for name in a.choices or ()]
 
@@ -29,3 +30,11 @@ def test_a_subcommand_loads_its_own_module_only() -> None:
     assert _commands(['layout', '--json']) == ['layout']
     assert _commands(['-h']) == every  # the help lists them all
     assert _commands(['nosuch']) == every  # argparse names the choices
+    assert _commands(['--version']) == []  # it only prints the version
+
+
+def test_version_prints_the_version_and_exits_0(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as done:
+        main(['--version'])
+    assert done.value.code == 0
+    assert capsys.readouterr().out.strip() == f'railtwin {__version__}'
