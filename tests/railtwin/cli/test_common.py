@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -38,3 +40,13 @@ def test_version_prints_the_version_and_exits_0(capsys: pytest.CaptureFixture[st
         main(['--version'])
     assert done.value.code == 0
     assert capsys.readouterr().out.strip() == f'railtwin {__version__}'
+
+
+def test_analyze_starts_without_scipy_signal_or_numba() -> None:
+    """The analyze command's imports stay light: each of those two cost a CPU-second a start."""
+    code = (
+        'import sys; from railtwin.cli.main import build_parser; build_parser(["analyze", "x"]); '
+        'print(",".join(m for m in ("scipy.signal", "numba", "railtwin.dynamics") if m in sys.modules))'
+    )
+    out = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True, text=True).stdout
+    assert out.strip() == ''
