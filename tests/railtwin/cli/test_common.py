@@ -33,6 +33,7 @@ def test_a_subcommand_loads_its_own_module_only() -> None:
     assert _commands(['-h']) == every  # the help lists them all
     assert _commands(['nosuch']) == every  # argparse names the choices
     assert _commands(['--version']) == []  # it only prints the version
+    assert _commands(['-h', '--version']) == every  # the help comes first and lists them all
 
 
 def test_version_prints_the_version_and_exits_0(capsys: pytest.CaptureFixture[str]) -> None:

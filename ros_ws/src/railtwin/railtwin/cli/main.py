@@ -52,9 +52,10 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     )
     parser.add_argument('--version', action='version', version=f'railtwin {__version__}')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
-    chosen = next((a for a in argv or () if not a.startswith('-')), None)
-    if chosen is None and '--version' in (argv or ()):
+    given = list(argv or ())
+    if given == ['--version']:
         return parser  # it prints the version and exits before anything needs a subcommand
+    chosen = next((a for a in given if not a.startswith('-')), None)
     for module in command_modules(chosen):
         module.register(sub)
     return parser
